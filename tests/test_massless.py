@@ -82,7 +82,10 @@ def test_massless_dofs_equal_the_condensed_model(method, analysis):
     ref = solve(crossing_model(cond, **analysis), method)
     res = solve(crossing_model(full, **analysis), method)
     if method != "monolithic":
-        assert res.converged == ref.converged and res.iterations == ref.iterations
+        # criterion (7) at 1e-12 sits at round-off: STS's per-step counts (summed over ~1e4
+        # iterations) may differ by one at a few steps between two equal models
+        assert res.converged == ref.converged
+        assert abs(res.iterations - ref.iterations) <= max(2, 2e-4 * ref.iterations)
     for name in ("bridge_w", "bridge_v", "bridge_a", "contact_force", "vehicle_q", "vehicle_a"):
         assert rel(getattr(res, name), getattr(ref, name)) < TIGHT, name
 

@@ -93,7 +93,7 @@ def _sweeps(Lt, out, j0):  # pragma: no cover
     n = Lt.shape[0]
     bw = Lt.shape[1] - 1
     for j in range(j0, n):
-        xj = out[j] / Lt[j, 0]
+        xj = out[j] * (1.0 / Lt[j, 0])
         out[j] = xj
         m = bw if j + bw < n else n - 1 - j
         for i in range(1, m + 1):
@@ -101,9 +101,9 @@ def _sweeps(Lt, out, j0):  # pragma: no cover
     for j in range(n - 1, -1, -1):
         s = out[j]
         m = bw if j + bw < n else n - 1 - j
-        for i in range(1, m + 1):
+        for i in range(m, 0, -1):
             s -= Lt[j, i] * out[j + i]
-        out[j] = s / Lt[j, 0]
+        out[j] = s * (1.0 / Lt[j, 0])
 
 
 @nb.njit(cache=True, nogil=True)
@@ -143,6 +143,54 @@ def unit_solve(Lt: np.ndarray, i: int, out: np.ndarray) -> None:  # pragma: no c
         _sweeps(Lt, out, i)
     else:
         cho_solve(Lt, out, out)
+
+
+@nb.njit(cache=True, nogil=True)
+def _sweeps_pair(Lt, x, y, j0):  # pragma: no cover
+    """:func:`_sweeps` on two right-hand sides at once (each gets the same operations, in the
+    same order, as alone: the two independent chains of a narrow band overlap in the CPU).
+
+    ``x[:j0]`` and ``y[:j0]`` must be zero.
+    """
+    n = Lt.shape[0]
+    bw = Lt.shape[1] - 1
+    for j in range(j0, n):
+        r = 1.0 / Lt[j, 0]
+        xj = x[j] * r
+        yj = y[j] * r
+        x[j] = xj
+        y[j] = yj
+        m = bw if j + bw < n else n - 1 - j
+        for i in range(1, m + 1):
+            x[j + i] -= Lt[j, i] * xj
+            y[j + i] -= Lt[j, i] * yj
+    for j in range(n - 1, -1, -1):
+        s = x[j]
+        t = y[j]
+        m = bw if j + bw < n else n - 1 - j
+        for i in range(m, 0, -1):
+            s -= Lt[j, i] * x[j + i]
+            t -= Lt[j, i] * y[j + i]
+        r = 1.0 / Lt[j, 0]
+        x[j] = s * r
+        y[j] = t * r
+
+
+@nb.njit(cache=True, nogil=True)
+def unit_solve_pair(Lt: np.ndarray, i: int, x: np.ndarray, j: int, y: np.ndarray) -> None:  # pragma: no cover
+    """Columns i and j of A^-1 into ``x`` and ``y``, equal to two :func:`unit_solve` calls.
+
+    Narrow bands sweep both together (about the time of one); wide bands solve each alone.
+    """
+    if Lt.shape[1] - 1 >= NARROW_BAND:
+        unit_solve(Lt, i, x)
+        unit_solve(Lt, j, y)
+        return
+    x[:] = 0.0
+    y[:] = 0.0
+    x[i] = 1.0
+    y[j] = 1.0
+    _sweeps_pair(Lt, x, y, min(i, j))
 
 
 SOLVE_BLOCK = 32

@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from ._banded import SymCSR, cho_solve, sym_csr_sub_parts, unit_solve, unit_solve_many
+from ._banded import SymCSR, cho_solve, sym_csr_sub_parts, unit_solve, unit_solve_many, unit_solve_pair
 from ._contact import (
     dot_row,
     dot_row_at,
@@ -300,6 +300,7 @@ def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: n
                     free += 1
         if free < missing:
             return False
+    pend = -1  # a slot whose column waits to be solved together with the next one
     for j in range(width):
         i = idx[kp, w, j]
         if N0[kp, w, j] == 0.0:
@@ -316,10 +317,16 @@ def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: n
                         s = t
             if dof[s] >= 0:
                 slot[dof[s]] = -1
-            unit_solve(L, i, Y[s])
             dof[s] = i
             slot[i] = s
+            if pend < 0:
+                pend = s
+            else:
+                unit_solve_pair(L, dof[pend], Y[pend], i, Y[s])
+                pend = -1
         used[s] = max(used[s], k)
+    if pend >= 0:
+        unit_solve(L, dof[pend], Y[pend])
     return True
 
 
@@ -444,6 +451,53 @@ def _influence_rows(idx, N0, N1, N2, Y, slot, Z, mode, k, w, u, W):  # pragma: n
 
 
 @nb.njit(cache=True, nogil=True)
+def _apply_influence(z, R, mode, idx, N0, Y, slot, Z, kp, q, crow, ccoef):  # pragma: no cover
+    """q = z - sum_w R_w A^-1 N_w^T (m): the bridge displacements of a monolithic step.
+
+    ``mode[w]``: 0 wheel w not coupled, 1 its influence in ``Z[w]``, 2 in the cached columns
+    ``Y[slot[i]]`` of the DOFs i under it. The cached columns are applied in one pass over
+    q, four at a time, in the order of the wheels and of their DOFs (the same sums, term by
+    term, as one pass per column).
+    """
+    n = q.shape[0]
+    for i in range(n):
+        q[i] = z[i]
+    nc = 0
+    for w in range(mode.shape[0]):
+        if mode[w] == 1:
+            _flush_columns(Y, crow, ccoef, nc, q)
+            nc = 0
+            for i in range(n):
+                q[i] -= Z[w, i] * R[w]
+        elif mode[w] == 2:
+            for j in range(idx.shape[2]):
+                if N0[kp, w, j] != 0.0:
+                    crow[nc] = slot[idx[kp, w, j]]
+                    ccoef[nc] = N0[kp, w, j] * R[w]
+                    nc += 1
+    _flush_columns(Y, crow, ccoef, nc, q)
+
+
+@nb.njit(cache=True, nogil=True)
+def _flush_columns(Y, crow, ccoef, nc, q):  # pragma: no cover
+    """q -= sum_j ccoef[j] Y[crow[j]] for j < nc, in order, four columns per pass over q."""
+    n = q.shape[0]
+    j = 0
+    while j + 4 <= nc:
+        y0, y1, y2, y3 = Y[crow[j]], Y[crow[j + 1]], Y[crow[j + 2]], Y[crow[j + 3]]
+        c0, c1, c2, c3 = ccoef[j], ccoef[j + 1], ccoef[j + 2], ccoef[j + 3]
+        for i in range(n):
+            q[i] = (((q[i] - y0[i] * c0) - y1[i] * c1) - y2[i] * c2) - y3[i] * c3
+        j += 4
+    while j < nc:
+        yj = Y[crow[j]]
+        c = ccoef[j]
+        for i in range(n):
+            q[i] -= yj[i] * c
+        j += 1
+
+
+@nb.njit(cache=True, nogil=True)
 def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # pragma: no cover
     """Coupled Newmark stepping of bridge + vehicles, eqs. (4)-(5), steps k0..k1-1.
 
@@ -478,6 +532,8 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
     on = np.zeros(nw, np.bool_)
     mode = np.zeros(nw, np.int64)
     m = nw + nv
+    crow = np.empty(idx.shape[2] * nw, np.int64)
+    ccoef = np.empty(idx.shape[2] * nw)
     Asys = np.empty((m, m))
     bsys = np.empty(m)
     # the arrays of the bundles read every step, taken out of their tuples once
@@ -556,20 +612,9 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
                 Asys[nw + i, nw + j] = Av[i, j]
         _dense_solve(Asys, bsys)
         sol = bsys
-        for i in range(n):
-            q[i] = z[i]
+        _apply_influence(z, sol, mode, idx, N0, Y, slot, Z, kp, q, crow, ccoef)
         for w in range(nw):
             oR[k, w] = sol[w]
-            if mode[w] == 1:
-                for i in range(n):
-                    q[i] -= Z[w, i] * sol[w]
-            elif mode[w] == 2:
-                for j in range(idx.shape[2]):
-                    c = N0[kp, w, j] * sol[w]
-                    if N0[kp, w, j] != 0.0:
-                        r = slot[idx[kp, w, j]]
-                        for i in range(n):
-                            q[i] -= Y[r, i] * c
         for i in range(nv):
             qv[i] = sol[nw + i]
         _correct(q, v, a, bcoef, vhat, ahat)
