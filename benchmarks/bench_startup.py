@@ -10,12 +10,16 @@ Measures
 * whole-process wall and CPU time (best of 5 fresh interpreters each) of ``pyvbi --version``,
   ``pyvbi info examples/paper_2d.toml`` and ``pyvbi run examples/paper_2d.toml -o tmp.nc -q``
   (numba cache warm: one run first), each run exactly as the console script does
-  (``from pyvbi.cli import main; sys.exit(main())``);
+  (``from pyvbi.cli import main; sys.exit(main())``); beside them, ``python -c pass`` and
+  the dependency floor :data:`DEPS` (the packages a run imports plus one trivial function
+  loaded from numba's cache), so ``run`` minus that floor is pyvbi's own share;
 * the phases of that ``run`` in a fresh interpreter (imports, model load, warm-up, solve,
   netCDF save);
 * the per-solve fixed cost of ``pyvbi.solve`` on the paper case: solve time at 1010 and
   10100 steps (dt 1e-3 and 1e-4), fixed = T1 - n1 (T2 - T1) / (n2 - n1); and directly, the
-  solve of the paper case cut to 10 steps (``duration`` = 0.01 s, best of 200);
+  solve of the paper case cut to 10 steps (``duration`` = 0.01 s, best of 200), and that
+  solve with a new model each time (the speed varied by up to 1e-6 m/s, as in a speed sweep:
+  nothing of the crossing is reused, only the per-bridge parts);
 * the numba whole-loop floor: one compiled loop written here that does, per step, the least
   a coupled monolithic step needs (Newmark predictor, banded M and C products, the moving
   load, one banded Cholesky solve of the bridge, one Newmark step of the oscillator), with the
@@ -70,6 +74,20 @@ def _env() -> dict:
     return env
 
 
+def process_time_of(cmd: list[str], repeats: int = REPEATS) -> tuple[float, float]:
+    """Best wall and CPU time (s) of ``repeats`` runs of the command ``cmd``."""
+    import resource
+    best, best_cpu = np.inf, np.inf
+    for _ in range(repeats):
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, env=_env(), capture_output=True)
+        best = min(best, time.perf_counter() - t0)
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        best_cpu = min(best_cpu, r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
+    return best, best_cpu
+
+
 def process_time(args: list[str], repeats: int = REPEATS) -> tuple[float, float]:
     """Best wall time and best CPU time (user + system, s) of a fresh interpreter running the
     console script with ``args``. On a shared machine the CPU time is the steadier figure."""
@@ -87,6 +105,28 @@ def process_time(args: list[str], repeats: int = REPEATS) -> tuple[float, float]
         best = min(best, dt)
         best_cpu = min(best_cpu, r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
     return best, best_cpu
+
+
+DEPS = r"""
+import numpy, scipy.sparse, scipy.linalg, pydantic, typer, rich.console, h5py, numba
+@numba.njit(cache=True)
+def f(x):
+    return x.sum()
+f(numpy.ones(3))
+"""
+"""What every ``pyvbi run`` needs before any pyvbi code: the interpreter, the numerical stack
+(numpy, scipy.sparse and scipy.linalg for the matrices, pydantic for the model file, typer and
+rich for the CLI, h5py for the netCDF file) and numba with one trivial function loaded from its
+cache (numba's registries are initialised on the first load)."""
+
+
+def deps_time(repeats: int = REPEATS) -> tuple[float, float]:
+    """Best wall and CPU time (s) of a fresh interpreter doing only :data:`DEPS` (cache warm)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        script = Path(tmp) / "deps_floor.py"
+        script.write_text(DEPS)
+        subprocess.run([sys.executable, str(script)], check=True, env=_env())  # fill the cache
+        return process_time_of([sys.executable, str(script)], repeats)
 
 
 def run_phases(out: Path, warm: bool = True, repeats: int = REPEATS) -> list[float]:
@@ -136,16 +176,18 @@ def _floor_loop(Lb, Mb, Cb, idx, n0, mv, kv, g, dt, q, v, a):  # pragma: no cove
         f = kv * (u - z)  # compressive wheel force, N
         for j in range(idx.shape[1]):
             rhs[idx[k, j]] -= f * n0[k, j]
+        # the sweeps as fast as they go: the nearest term last and reciprocal diagonals, so
+        # that one multiply-add and one multiply per row lie on the chain of dependencies
         for i in range(n):  # forward sweep L y = rhs
             s = rhs[i]
-            for d in range(1, min(p, i) + 1):
+            for d in range(min(p, i), 0, -1):
                 s -= Lb[d, i - d] * rhs[i - d]
-            rhs[i] = s / Lb[0, i]
+            rhs[i] = s * (1.0 / Lb[0, i])
         for i in range(n - 1, -1, -1):  # back sweep L^T q = y
             s = rhs[i]
-            for d in range(1, min(p, n - 1 - i) + 1):
+            for d in range(min(p, n - 1 - i), 0, -1):
                 s -= Lb[d, i] * rhs[i + d]
-            rhs[i] = s / Lb[0, i]
+            rhs[i] = s * (1.0 / Lb[0, i])
         for i in range(n):
             an = a0 * (rhs[i] - q[i]) - a1 * v[i] - a[i]
             v[i] = v[i] + 0.5 * dt * (a[i] + an)
@@ -206,21 +248,29 @@ def solve_time(dt: float) -> tuple[float, int]:
     return best, res.t.size - 1
 
 
-def short_solve_time(steps: int = 10, repeats: int = 200) -> float:
+def short_solve_time(steps: int = 10, repeats: int = 200, new_models: bool = False) -> float:
     """Best wall time (s) of ``pyvbi.solve`` of the paper case cut to ``steps`` steps of 1 ms: the
-    fixed cost measured directly (plus the few steps and the two warnings such a run gets)."""
+    fixed cost measured directly (plus the few steps and the two warnings such a run gets).
+
+    ``new_models``: each solve gets its own model, the speed raised by k 1e-8 m/s (built
+    before the timing), so that nothing of a crossing is served from an earlier solve.
+    """
     import warnings
+    from dataclasses import replace
 
     import pyvbi
     model = pyvbi.load_model(PAPER).with_analysis(dt=1e-3, duration=steps * 1e-3)
+    c = model.crossings[0]
+    models = ([replace(model, crossings=(replace(c, speed=c.speed + 1e-8 * (k + 1)),)) for k in range(repeats)]
+              if new_models else [model] * repeats)
     best = np.inf
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for _ in range(5):
             pyvbi.solve(model)
-        for _ in range(repeats):
+        for m in models:
             t0 = time.perf_counter()
-            pyvbi.solve(model)
+            pyvbi.solve(m)
             best = min(best, time.perf_counter() - t0)
     return best
 
@@ -235,6 +285,8 @@ def main() -> None:
         times = {"--version": process_time(["--version"]),
                  "info": process_time(["info", str(PAPER)]),
                  "run": process_time(["run", str(PAPER), "-o", str(out), "-q", "--overwrite"])}
+        times["dependencies only"] = deps_time()
+        times["python -c pass"] = process_time_of([sys.executable, "-c", "pass"])
         proc = {k: v[0] for k, v in times.items()}
         proc_cpu = {k: v[1] for k, v in times.items()}
         phases = run_phases(out)
@@ -244,6 +296,7 @@ def main() -> None:
     per_step = (T2 - T1) / (n2 - n1)
     fixed = T1 - n1 * per_step
     short = short_solve_time()
+    short_new = short_solve_time(new_models=True)
     floor = floor_us_per_step(1e-3)
     rows = {
         "process_s": proc, "process_cpu_s": proc_cpu,
@@ -253,17 +306,21 @@ def main() -> None:
                                                  phases_nowarm, strict=True)),
         "solve_s": {"dt=1e-3": T1, "dt=1e-4": T2}, "steps": {"dt=1e-3": n1, "dt=1e-4": n2},
         "per_step_us": per_step * 1e6, "fixed_ms": fixed * 1e3, "solve_10_steps_ms": short * 1e3,
+        "solve_10_steps_new_model_ms": short_new * 1e3,
         "paper_us_per_step_dt1e-3": T1 / n1 * 1e6, "floor_us_per_step": floor,
         "ratio_to_floor": T1 / n1 * 1e6 / floor,
     }
     print("whole process (best of 5, s):    wall      CPU")
     for k, v in proc.items():
-        print(f"  pyvbi {k:<10}            {v:8.3f} {proc_cpu[k]:8.3f}")
+        print(f"  {'pyvbi ' + k if k in ('--version', 'info', 'run') else k:<28}{v:8.3f} {proc_cpu[k]:8.3f}")
+    print(f"pyvbi run minus the dependencies alone: {proc['run'] - proc['dependencies only']:.3f} s wall, "
+          f"{proc_cpu['run'] - proc_cpu['dependencies only']:.3f} s CPU")
     for key in ("run_phases_s", "run_phases_without_warm_up_s"):
         print(f"{key}: " + ", ".join(f"{k} {v:.3f}" for k, v in rows[key].items()))
     print(f"solve: {T1 * 1e3:.2f} ms ({n1} steps), {T2 * 1e3:.2f} ms ({n2} steps): "
           f"{per_step * 1e6:.2f} us/step + fixed {fixed * 1e3:.2f} ms")
-    print(f"solve of the paper case cut to 10 steps (the fixed cost directly): {short * 1e3:.3f} ms")
+    print(f"solve of the paper case cut to 10 steps (the fixed cost directly): {short * 1e3:.3f} ms; "
+          f"with a new model each solve {short_new * 1e3:.3f} ms")
     print(f"paper case at dt 1e-3: {T1 / n1 * 1e6:.2f} us/step (fixed cost included); numba "
           f"whole-loop floor {floor:.2f} us/step; ratio {rows['ratio_to_floor']:.2f}")
     RESULTS.parent.mkdir(exist_ok=True)

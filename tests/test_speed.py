@@ -26,6 +26,7 @@ from pyvbi._banded import (
     to_banded,
     unit_solve,
     unit_solve_many,
+    unit_solve_pair,
 )
 from pyvbi._kernels import monolithic_loop
 from pyvbi.bridge import PlateDeck
@@ -93,6 +94,57 @@ def test_blocked_solve_matches_scipy_banded_solve(n, bw, nrhs):
     y = np.empty(n)
     unit_solve(L, int(dofs[0]), y)
     assert np.abs(Y[0] - y).max() <= 1e-12 * np.abs(y).max()
+
+
+@pytest.mark.parametrize(("n", "bw", "i", "j"), [(1, 0, 0, 0), (9, 3, 4, 5), (9, 3, 8, 0), (300, 15, 120, 121),
+                                                (300, 16, 7, 200)])
+def test_pair_of_unit_solves_equals_two_solves_bitwise(n, bw, i, j):
+    """unit_solve_pair (one sweep, two chains below NARROW_BAND; two solves above) = two unit_solve calls."""
+    L = cholesky(to_banded(spd_banded(n, bw, seed=3), bw))
+    x, y, xr, yr = (np.full(n, 7.0) for _ in range(4))
+    unit_solve_pair(L, i, x, j, y)
+    unit_solve(L, i, xr)
+    unit_solve(L, j, yr)
+    np.testing.assert_array_equal(x, xr)
+    np.testing.assert_array_equal(y, yr)
+    Ainv = np.linalg.inv(spd_banded(n, bw, seed=3).toarray())
+    assert np.abs(x - Ainv[:, i]).max() <= 1e-13 * np.abs(Ainv).max()
+
+
+def test_peak_memory_of_a_chunked_run_does_not_grow_with_its_chunks(monkeypatch):
+    """Issue 9 part 1: one path chunk alive at a time (besides the kept head), so the traced
+    peak of the stepping minus its outputs is the same for 2 and for 8 chunks."""
+    import tracemalloc
+
+    import pyvbi.prepared as prepared_mod
+    from pyvbi.bridge import Beam2D
+    from pyvbi.model import Analysis, Model
+    from pyvbi.solvers import get_solver
+    from pyvbi.vehicle import sprung_mass
+    size = 2000
+    monkeypatch.setattr(prepared_mod, "PATH_CHUNK", size)
+    solver = get_solver("monolithic")
+    solver.chunk_steps = size
+
+    def extra_peak(chunks: int) -> float:
+        model = Model(Beam2D(elements_per_span=60), (Crossing(sprung_mass(4e4, 1.8e7), 30.0, start=0.0),),
+                      analysis=Analysis(dt=30.3 / 30.0 / (chunks * size - 1)))
+        p = prepare(model)
+        solver._run(p, [])  # compiled loops loaded before tracing
+        p = prepare(model)
+        tracemalloc.start()
+        try:
+            base = tracemalloc.get_traced_memory()[0]
+            raw = solver._run(p, [])
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+        outputs = sum(a.nbytes for a in (raw.contact_force, raw.vehicle_q, raw.vehicle_v, raw.vehicle_a,
+                                         raw.bridge_w, raw.bridge_v, raw.bridge_a))
+        return peak - base - outputs
+
+    few, many = extra_peak(2), extra_peak(8)
+    assert many <= few * 1.02 + 16e3, (few, many)  # one more chunk alive would add ~0.3 MB
 
 
 def test_symmetric_csr_product_matches_scipy():

@@ -147,8 +147,10 @@ def unit_solve(Lt: np.ndarray, i: int, out: np.ndarray) -> None:  # pragma: no c
 
 @nb.njit(cache=True, nogil=True)
 def _sweeps_pair(Lt, x, y, j0):  # pragma: no cover
-    """:func:`_sweeps` on two right-hand sides at once (each gets the same operations, in the
-    same order, as alone: the two independent chains of a narrow band overlap in the CPU).
+    """:func:`_sweeps` on two right-hand sides at once, each as if alone.
+
+    Each gets the same operations in the same order as alone; the two independent chains of
+    a narrow band overlap in the CPU.
 
     ``x[:j0]`` and ``y[:j0]`` must be zero.
     """

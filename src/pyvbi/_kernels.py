@@ -452,7 +452,7 @@ def _influence_rows(idx, N0, N1, N2, Y, slot, Z, mode, k, w, u, W):  # pragma: n
 
 @nb.njit(cache=True, nogil=True)
 def _apply_influence(z, R, mode, idx, N0, Y, slot, Z, kp, q, crow, ccoef):  # pragma: no cover
-    """q = z - sum_w R_w A^-1 N_w^T (m): the bridge displacements of a monolithic step.
+    """Bridge displacements of a monolithic step, q = z - sum_w R_w A^-1 N_w^T (m).
 
     ``mode[w]``: 0 wheel w not coupled, 1 its influence in ``Z[w]``, 2 in the cached columns
     ``Y[slot[i]]`` of the DOFs i under it. The cached columns are applied in one pass over
@@ -480,7 +480,7 @@ def _apply_influence(z, R, mode, idx, N0, Y, slot, Z, kp, q, crow, ccoef):  # pr
 
 @nb.njit(cache=True, nogil=True)
 def _flush_columns(Y, crow, ccoef, nc, q):  # pragma: no cover
-    """q -= sum_j ccoef[j] Y[crow[j]] for j < nc, in order, four columns per pass over q."""
+    """Subtract sum_j ccoef[j] Y[crow[j]] (j < nc) from q, in order, four columns per pass."""
     n = q.shape[0]
     j = 0
     while j + 4 <= nc:

@@ -524,10 +524,8 @@ def _road_plausibility(model: Model, wv: np.ndarray | None = None) -> list[str]:
                         f"(1/n_max = {1 / n_max:.3g} m): the roughness aliases; reduce `analysis.dt` or "
                         "`road.n_max`.")
     if a.duration is not None:
-        from dataclasses import replace
-
-        from .model import end_time
-        passage = end_time(model.bridge.length, model.crossings, replace(a, duration=None, free_vibration_time=0.0))
+        from .model import passage_time
+        passage = passage_time(model.bridge.length, model.crossings)
         if a.duration < passage * (1 - 1e-9):
             msgs.append(f"`analysis.duration` = {a.duration:g} s ends before the last axle leaves the bridge "
                         f"(t = {passage:.4g} s): the passage is cut short.")

@@ -149,8 +149,16 @@ def end_time(length: float, crossings, analysis: Analysis) -> float:
     """
     if analysis.duration is not None:
         return float(analysis.duration)
-    t_off = max(c.time_to_travel(length + c.vehicle.axle_offsets.max() - c.start) for c in crossings)
-    return t_off + analysis.free_vibration_time
+    return passage_time(length, crossings) + analysis.free_vibration_time
+
+
+def passage_time(length: float, crossings) -> float:
+    """Time (s) the last axle leaves a bridge of ``length`` (m).
+
+    The time to travel L + a_i - x0_i at constant speed or constant acceleration, the latest
+    over the crossings.
+    """
+    return max(c.time_to_travel(length + c.vehicle.axle_offsets.max() - c.start) for c in crossings)
 
 
 def _check_no_stop(i: int, c: Crossing, length: float, duration: float | None) -> None:

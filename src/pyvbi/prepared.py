@@ -415,6 +415,7 @@ class Prepared:
             return self._head
         w = self._window
         if w is None or not (w[0] <= k0 and k1 <= w[1]):
+            w = self._window = None  # released before the next is built: one window alive
             b1 = min(self.t.size, PATH_CHUNK + 1) if (k0, k1) == (0, 1) else k1
             w = self._window = (k0, b1, *self._build_chunk(k0, b1))
         if k0 == 0 and self._head is None:  # views: they keep at most this first chunk alive
@@ -440,6 +441,7 @@ class Prepared:
         for kept in (self._rows, self._window and self._window[:2] + (self._window[2].rows,)):
             if kept is not None and kept[0] <= k0 and k1 <= kept[1]:
                 return _slice_rows(kept[2], k0 - kept[0], k1 - kept[0])
+        self._rows = None  # released before the next rows are built (peak memory)
         rows = wheel_rows(self.model.bridge, self.fleet, self.x_range(k0, k1))
         self._rows = (k0, k1, rows)
         return rows
@@ -464,8 +466,9 @@ class Prepared:
         """Yield (k0', k1', arrays, law) for consecutive chunks of at most ``size`` steps of k0..k1-1."""
         for c0 in range(k0, k1, size):
             c1 = min(k1, c0 + size)
-            _, arrays, law = self.chunk(c0, c1)
+            arrays, law = self.chunk(c0, c1)[1:]
             yield c0, c1, arrays, law
+            del arrays, law  # not alive while the next chunk is built (peak memory)
 
     def _whole_path(self) -> tuple:
         if self._whole is None:

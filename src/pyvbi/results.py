@@ -122,7 +122,7 @@ class Result:
             method=method, t=p.t, x_wheels=p.x_wheels, contact_force=raw.contact_force,
             vehicle_q=raw.vehicle_q, vehicle_v=raw.vehicle_v, vehicle_a=raw.vehicle_a,
             points=p.out_x, n_spans=len(p.model.bridge.span_midpoints()),
-            bridge_w=raw.bridge_w + offset, bridge_v=raw.bridge_v,
+            bridge_w=_shifted(raw.bridge_w, offset), bridge_v=raw.bridge_v,
             bridge_a=raw.bridge_a, static_w=static_w,
             quasi_static_w=quasi_static(p), wheel_static=p.wheel_static,
             wheel_labels=p.fleet.wheel_labels, dof_labels=p.fleet.dof_labels,
@@ -300,6 +300,13 @@ def plan_histories(p: Prepared, full: dict) -> dict:
         if full.get(key) is not None:
             out[name] = rows.apply(full[key].T).T
     return out
+
+
+def _shifted(w: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """Add offset to w in place, in the solver's own output array (no copy of a long history)."""
+    if np.any(offset):
+        w += offset
+    return w
 
 
 def quasi_static(p: Prepared) -> np.ndarray:

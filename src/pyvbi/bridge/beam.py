@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
+import numba as nb
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
@@ -88,31 +89,66 @@ def hermite(xi: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
 
 
 def _hermite_rows(xi: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """:func:`hermite` of flat xi and h, laid out as (N, N', N'') x (4 functions) x points.
-
-    Each row is one whole-array operation over the points (a layout with the 4 functions
-    last would run numpy's inner loops over 4 entries at a time).
-    """
-    m = np.multiply
+    """:func:`hermite` of flat xi and h, laid out as (N, N', N'') x (4 functions) x points."""
     out = np.empty((3, 4, xi.size))
-    n0, n1, n2 = out
+    _hermite_into(np.ascontiguousarray(xi, dtype=float), np.ascontiguousarray(h, dtype=float), out)
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _hermite_at(xi, h, out, p):  # pragma: no cover
+    """The Hermite cubics of :func:`hermite` at one point: out[:, :, p] = (N, N', N'') (SI)."""
     x2 = xi * xi
     x3 = x2 * xi
     t3x2, t2x3, t6xi, t6x2, t12xi = 3 * x2, 2 * x3, 6 * xi, 6 * x2, 12 * xi
-    np.add(1 - t3x2, t2x3, out=n0[0])                       # 1 - 3 xi^2 + 2 xi^3
-    m(h, xi - 2 * x2 + x3, out=n0[1])                       # h (xi - 2 xi^2 + xi^3)
-    np.subtract(t3x2, t2x3, out=n0[2])                      # 3 xi^2 - 2 xi^3
-    m(h, x3 - x2, out=n0[3])                                # h (xi^3 - xi^2)
-    np.divide(t6x2 - t6xi, h, out=n1[0])                    # (-6 xi + 6 xi^2) / h
-    np.add(1 - 4 * xi, t3x2, out=n1[1])                     # 1 - 4 xi + 3 xi^2
-    np.divide(t6xi - t6x2, h, out=n1[2])                    # (6 xi - 6 xi^2) / h
-    np.subtract(t3x2, 2 * xi, out=n1[3])                    # 3 xi^2 - 2 xi
+    out[0, 0, p] = (1 - t3x2) + t2x3                       # 1 - 3 xi^2 + 2 xi^3
+    out[0, 1, p] = h * ((xi - 2 * x2) + x3)                # h (xi - 2 xi^2 + xi^3)
+    out[0, 2, p] = t3x2 - t2x3                             # 3 xi^2 - 2 xi^3
+    out[0, 3, p] = h * (x3 - x2)                           # h (xi^3 - xi^2)
+    out[1, 0, p] = (t6x2 - t6xi) / h                       # (-6 xi + 6 xi^2) / h
+    out[1, 1, p] = (1 - 4 * xi) + t3x2                     # 1 - 4 xi + 3 xi^2
+    out[1, 2, p] = (t6xi - t6x2) / h                       # (6 xi - 6 xi^2) / h
+    out[1, 3, p] = t3x2 - 2 * xi                           # 3 xi^2 - 2 xi
     h2 = h * h
-    np.divide(t12xi - 6, h2, out=n2[0])                     # (12 xi - 6) / h^2
-    np.divide(t6xi - 4, h, out=n2[1])                       # (6 xi - 4) / h
-    np.divide(6 - t12xi, h2, out=n2[2])                     # (6 - 12 xi) / h^2
-    np.divide(t6xi - 2, h, out=n2[3])                       # (6 xi - 2) / h
-    return out
+    out[2, 0, p] = (t12xi - 6) / h2                        # (12 xi - 6) / h^2
+    out[2, 1, p] = (t6xi - 4) / h                          # (6 xi - 4) / h
+    out[2, 2, p] = (6 - t12xi) / h2                        # (6 - 12 xi) / h^2
+    out[2, 3, p] = (t6xi - 2) / h                          # (6 xi - 2) / h
+
+
+@nb.njit(cache=True, nogil=True)
+def _hermite_into(xi, h, out):  # pragma: no cover
+    for p in range(xi.size):
+        _hermite_at(xi[p], h[p], out, p)
+
+
+@nb.njit(cache=True, nogil=True)
+def _beam_rows(x, nodes, h_el, dof_map, vals, idx):  # pragma: no cover
+    """Contact rows of :meth:`Beam2D.contact_rows` at the flat abscissae x (m).
+
+    Per point: the element (the inner nodes searched, so the ends belong to the first and
+    last elements), xi clipped to [0, 1] (NaN stays NaN), :func:`_hermite_at`, and the rows
+    zeroed at restrained DOFs and off the beam. ``vals`` (3, 4, points), ``idx`` (points, 4).
+    """
+    inner = nodes[1:-1]
+    top = nodes[-1]
+    for p in range(x.size):
+        xp = x[p]
+        e = np.searchsorted(inner, xp, side="right")
+        h = h_el[e]
+        xi = (xp - nodes[e]) / h
+        if xi < 0.0:
+            xi = 0.0
+        elif xi > 1.0:
+            xi = 1.0
+        _hermite_at(xi, h, vals, p)
+        on = xp >= 0.0 and xp <= top
+        for j in range(4):
+            d = dof_map[2 * e + j]
+            keep = 1.0 if (d >= 0 and on) else 0.0
+            idx[p, j] = d if keep else 0
+            for r in range(3):
+                vals[r, j, p] *= keep
 
 
 def element_stiffness(EI: float, h: float) -> np.ndarray:
@@ -436,16 +472,14 @@ class Beam2D(RayleighDamped):
             Width 4 (the element's w_i, theta_i, w_j, theta_j), restrained DOFs zeroed.
         """
         x = np.asarray(x, float)
-        e, xi, on = self.locate(x)
-        e = e.ravel()
-        vals = _hermite_rows(xi.ravel(), self.element_props[0][e])  # (3, 4, points)
-        idx = self.dof_map[2 * e + np.arange(4)[:, None]]
-        keep = (idx >= 0) & on.ravel()
-        idx *= keep
-        vals *= keep
+        npts = x.size
+        vals = np.empty((3, 4, npts))
+        idx = np.empty((npts, 4), np.int64)
+        _beam_rows(np.ascontiguousarray(x).reshape(-1), self.nodes, self.element_props[0], self.dof_map,
+                   vals, idx)
         shape = x.shape + (4,)
         vals = np.ascontiguousarray(vals.transpose(0, 2, 1)).reshape((3,) + shape)
-        return ContactRows(np.ascontiguousarray(idx.T).reshape(shape), vals[0], vals[1], vals[2])
+        return ContactRows(idx.reshape(shape), vals[0], vals[1], vals[2])
 
     def deflection_at(self, q: np.ndarray, x: np.ndarray) -> np.ndarray:
         """Displacement w (m) at abscissae x for DOF vector(s) q, shape x.shape (+ q.shape[1:])."""
