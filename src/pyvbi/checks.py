@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 from typing import TYPE_CHECKING
 
+import numba as nb
 import numpy as np
 
 from .errors import ConfigError, ContactLossError, NumericalError, warn
@@ -164,6 +165,37 @@ def newmark_stability(model: Model, M=None, K=None, wv: np.ndarray | None = None
     return out
 
 
+@nb.njit(cache=True, nogil=True)
+def _scan_wheel_paths(n0, x, lateral, tan_skew, supports, L, k0, ever_inside, ever_touching,
+                      first_off):  # pragma: no cover
+    """One range of steps of :func:`check_wheel_paths`: n0 (steps, n_w, width), x (steps, n_w), m.
+
+    A row touches when sum |N| != 0 (NaN counts as touching); a wheel is inside when its
+    abscissa along the support lines (x - y tan(skew)) is strictly inside (0, L) by 1e-6 L;
+    it is on a support line within 1e-6 L of one. Updates ``ever_inside``, ``ever_touching``
+    and ``first_off`` (the first step, counted from k0, inside, not touching and not on a
+    support line; -1 while none) in place.
+    """
+    nt, nw, width = n0.shape
+    inner = supports[1:-1]
+    for w in range(nw):
+        for k in range(nt):
+            t = 0.0
+            for j in range(width):
+                t += abs(n0[k, w, j])
+            touching = t != 0.0
+            s = x[k, w] - lateral[w] * tan_skew if tan_skew != 0.0 else x[k, w]
+            inside = s > 1e-6 * L and s < L * (1 - 1e-6)
+            i = np.searchsorted(inner, s) + 1
+            at_support = min(abs(s - supports[i - 1]), abs(s - supports[i])) <= 1e-6 * L
+            if inside:
+                ever_inside[w] = True
+            if touching:
+                ever_touching[w] = True
+            if inside and not touching and not at_support and first_off[w] < 0:
+                first_off[w] = k0 + k
+
+
 def check_wheel_paths(p: Prepared, warnings: list[str]) -> None:
     """Every wheel must touch the deck, and never leave it sideways while on its length.
 
@@ -186,23 +218,11 @@ def check_wheel_paths(p: Prepared, warnings: list[str]) -> None:
     ever_touching = np.zeros(nw, bool)
     first_off = np.full(nw, -1)
     x_all = p.x_wheels
+    lat = np.ascontiguousarray(lateral, dtype=float)
     for k0, k1 in p.step_ranges():
-        x = x_all[k0:k1]
         rows = p.wheel_rows(k0, k1)
-        width = rows.n0.shape[-1]
-        # a row touches when any entry is non-zero: sum |N| != 0 (NaN counts as touching)
-        touching = (np.abs(rows.n0).reshape(-1, width) @ np.ones(width) != 0).reshape(x.shape)
-        # along a skew deck the support lines run at x = x_k + y tan(skew): test the skew abscissa
-        s = x - lateral * tan_skew if tan_skew else x
-        inside = (s > 1e-6 * L) & (s < L * (1 - 1e-6))
-        # the supports either side: searchsorted over the inner ones is clip(searchsorted, 1, n - 1)
-        k = np.searchsorted(supports[1:-1], s) + 1
-        at_support = np.minimum(np.abs(s - supports[k - 1]), np.abs(s - supports[k])) <= 1e-6 * L
-        off = inside & ~touching & ~at_support  # rows vanish on an intermediate support line
-        ever_inside |= inside.any(axis=0)
-        ever_touching |= touching.any(axis=0)
-        hit = (first_off < 0) & off.any(axis=0)
-        first_off[hit] = k0 + np.argmax(off[:, hit], axis=0)
+        _scan_wheel_paths(np.ascontiguousarray(rows.n0), np.ascontiguousarray(x_all[k0:k1]), lat, tan_skew,
+                          supports, float(L), k0, ever_inside, ever_touching, first_off)
     for w in range(nw):
         if not ever_inside[w]:
             _flag(p, warnings,

@@ -287,6 +287,17 @@ def wheel_velocities(crossings: Sequence[Crossing], t: np.ndarray) -> tuple[np.n
     return np.concatenate(vel, axis=-1), np.concatenate(acc, axis=-1)
 
 
+def _block_diag(mats, rows, cols) -> np.ndarray:
+    """Block-diagonal matrix of ``mats`` (block i of shape rows[i] x cols[i], empty blocks allowed)."""
+    out = np.zeros((sum(rows), sum(cols)))
+    i = j = 0
+    for m, r, c in zip(mats, rows, cols, strict=True):
+        out[i:i + r, j:j + c] = np.asarray(m, float).reshape(r, c)
+        i += r
+        j += c
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class Fleet:
     """All crossings stacked into one block-diagonal vehicle system.
@@ -328,27 +339,25 @@ class Fleet:
         if not crossings:
             raise ConfigError("`vehicles` must list at least one vehicle.")
         vs = [c.vehicle for c in crossings]
-        bd = sla.block_diag
+        n_w = [v.n_w for v in vs]
+        n_v = [v.n_v for v in vs]
 
         def cat(attr):
             return np.concatenate([np.asarray(getattr(v, attr), float) for v in vs])
 
-        def blocks(attr):
-            mats = [getattr(v, attr) for v in vs]
-            return bd(*mats) if mats else np.zeros((0, 0))
+        def blocks(attr, rows):
+            return _block_diag([getattr(v, attr) for v in vs], rows, n_v)
 
-        n_w = [v.n_w for v in vs]
-        n_v = [v.n_v for v in vs]
-        k_cv = bd(*[v.k_cv for v in vs]).reshape(sum(n_w), sum(n_v))
-        c_cv = bd(*[v.c_cv for v in vs]).reshape(sum(n_w), sum(n_v))
+        k_cv = blocks("k_cv", n_w)
+        c_cv = blocks("c_cv", n_w)
         vel = np.concatenate([np.full(v.n_w, c.speed * c.direction) for c, v in zip(crossings, vs, strict=True)])
         labels_w = tuple(f"{i}:{v.name}:{w}" for i, v in enumerate(vs) for w in v.wheel_names)
         labels_d = tuple(f"{i}:{v.name}:{d}" for i, v in enumerate(vs) for d in v.dof_names)
         return cls(
             crossings=crossings,
-            M=blocks("M").reshape(sum(n_v), sum(n_v)),
-            K_vv=blocks("k_vv").reshape(sum(n_v), sum(n_v)),
-            C_vv=blocks("c_vv").reshape(sum(n_v), sum(n_v)),
+            M=blocks("M", n_v),
+            K_vv=blocks("k_vv", n_v),
+            C_vv=blocks("c_vv", n_v),
             k_cv=k_cv,
             c_cv=c_cv,
             k_cc=cat("k_cc"),
