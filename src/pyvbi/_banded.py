@@ -92,6 +92,10 @@ def _sweeps(Lt, out, j0):  # pragma: no cover
     """
     n = Lt.shape[0]
     bw = Lt.shape[1] - 1
+    if bw == 0:  # diagonal (modal bridges): no chain to shorten, the two divisions are cheaper
+        for j in range(j0, n):
+            out[j] = out[j] / Lt[j, 0] / Lt[j, 0]
+        return
     for j in range(j0, n):
         xj = out[j] * (1.0 / Lt[j, 0])
         out[j] = xj
