@@ -186,9 +186,10 @@ def _sweeps_pair(Lt, x, y, j0):  # pragma: no cover
 def unit_solve_pair(Lt: np.ndarray, i: int, x: np.ndarray, j: int, y: np.ndarray) -> None:  # pragma: no cover
     """Columns i and j of A^-1 into ``x`` and ``y``, equal to two :func:`unit_solve` calls.
 
-    Narrow bands sweep both together (about the time of one); wide bands solve each alone.
+    Narrow bands sweep both together (about the time of one); wide bands and diagonal factors
+    solve each alone.
     """
-    if Lt.shape[1] - 1 >= NARROW_BAND:
+    if Lt.shape[1] - 1 >= NARROW_BAND or Lt.shape[1] == 1:  # wide bands and diagonals: alone
         unit_solve(Lt, i, x)
         unit_solve(Lt, j, y)
         return
