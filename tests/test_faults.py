@@ -70,6 +70,54 @@ def test_disk_full_leaves_no_output_and_one_line(tmp_path, capsys, monkeypatch, 
     assert _leftovers(out) == []  # neither file, no temporary file: all or nothing
 
 
+@pytest.fixture(scope="module")
+def paper_result():
+    import pyvbi
+    return pyvbi.solve(pyvbi.load_model(PAPER))
+
+
+def test_large_result_is_streamed_to_the_same_file(tmp_path, monkeypatch, paper_result):
+    """Over STREAM_BYTES a Result is written by HDF5 straight to the temporary file: the same
+    variables, attributes and checksum as the in-memory path, read back by xarray."""
+    import xarray as xr
+
+    import pyvbi.results as results
+    small = results.netcdf_payload(paper_result)
+    assert isinstance(small, bytes)  # the paper case is below the threshold
+    (tmp_path / "mem.nc").write_bytes(small)
+    monkeypatch.setattr(results, "STREAM_BYTES", 0)
+    writer = results.netcdf_payload(paper_result)
+    assert callable(writer)
+    monkeypatch.setattr(results, "_write_bytes", None)  # the streamed path never serialises bytes
+    paper_result.save(tmp_path / "streamed.nc")
+    with xr.open_dataset(tmp_path / "mem.nc", engine="h5netcdf") as a, \
+            xr.open_dataset(tmp_path / "streamed.nc", engine="h5netcdf") as b:
+        xr.testing.assert_identical(a.load(), b.load())
+        results.verify_checksum(b, "streamed.nc")
+        assert b.attrs[results.CHECKSUM_ATTR] == a.attrs[results.CHECKSUM_ATTR]
+    assert _leftovers(tmp_path) == ["mem.nc", "streamed.nc"]
+
+
+def test_streamed_write_checks_the_free_space_first(tmp_path, monkeypatch, paper_result):
+    import shutil
+
+    import pyvbi.results as results
+    monkeypatch.setattr(results, "STREAM_BYTES", 0)
+    monkeypatch.setattr(results.shutil, "disk_usage", lambda p: shutil._ntuple_diskusage(10**9, 10**9 - 1000, 1000))
+    with pytest.raises(errors_module.OutputError, match="disk full while writing .*r.nc"):
+        paper_result.save(tmp_path / "r.nc")
+    assert _leftovers(tmp_path) == []
+
+
+def test_streamed_write_to_a_real_full_disk(tmp_path, tmpfs, monkeypatch, paper_result):
+    import pyvbi.results as results
+    disk = tmpfs("full", "size=64k")
+    monkeypatch.setattr(results, "STREAM_BYTES", 0)
+    with pytest.raises(errors_module.OutputError, match="disk full while writing"):
+        paper_result.save(disk / "r.nc")
+    assert list(disk.iterdir()) == []
+
+
 def test_second_rename_failure_rolls_back_the_first(tmp_path, monkeypatch):
     import pyvbi.results as results
     real = results._publish

@@ -223,6 +223,7 @@ def check_wheel_paths(p: Prepared, warnings: list[str]) -> None:
         rows = p.wheel_rows(k0, k1)
         _scan_wheel_paths(np.ascontiguousarray(rows.n0), np.ascontiguousarray(x_all[k0:k1]), lat, tan_skew,
                           supports, float(L), k0, ever_inside, ever_touching, first_off)
+        del rows  # not alive while the next range is built (peak memory)
     for w in range(nw):
         if not ever_inside[w]:
             _flag(p, warnings,

@@ -13,6 +13,7 @@ import errno
 import hashlib
 import json
 import os
+import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -251,11 +252,12 @@ class Result:
         Written with h5netcdf directly, without building an xarray Dataset: the same file
         ``to_dataset().to_netcdf(engine="h5netcdf")`` gives (read it with xarray), at a
         fraction of the first-call cost (no xarray/pandas import, no backend discovery). The
-        file is serialised in memory first (:func:`netcdf_bytes`), so a full disk is a plain
+        file is serialised in memory first (:func:`netcdf_payload`), so a full disk is a plain
         ``OSError`` on writing bytes (:class:`~pyvbi.errors.OutputError`), never a failure
-        inside the HDF5 library.
+        inside the HDF5 library; outputs over :data:`STREAM_BYTES` are written straight to the
+        temporary file after a check of the free space, without that in-memory copy.
         """
-        return write_outputs({Path(path): netcdf_bytes(self)})[0]
+        return write_outputs({Path(path): netcdf_payload(self)})[0]
 
 
 def _write_netcdf(path, variables: dict, coords: dict, attrs: dict) -> None:
@@ -325,6 +327,7 @@ def quasi_static(p: Prepared) -> np.ndarray:
         terms = PhiT[:, pr.idx.reshape(-1)] * pr.n0.reshape(-1)
         infl = (terms.reshape(-1, width) @ np.ones(width)).reshape(n_out, nt, nw)
         out[k0:k0 + nt] = -(infl @ p.wheel_static).T
+        del pr, terms, infl  # not alive while the next range is built (peak memory)
     return out
 
 
@@ -355,6 +358,52 @@ def _checksum(arrays: dict) -> str:
     return h.hexdigest()
 
 
+STREAM_BYTES = 16 * 2**20
+"""Results whose arrays exceed this many bytes are written by HDF5 straight to the temporary
+file (:func:`netcdf_payload`) instead of being serialised in memory first: a run of 1e7 steps
+then needs no second copy of its outputs in RAM."""
+
+
+def _result_parts(obj: Result, attrs: dict | None) -> tuple[dict, dict, dict]:
+    """Variables, coordinates and attributes of a Result's file, with the checksum attribute."""
+    variables, coords, file_attrs = obj._archive()
+    file_attrs.update(dict(attrs or {}))
+    arrays = {k: v for k, (_, v, _) in variables.items()}
+    arrays.update({k: np.array(v, dtype=object) if isinstance(v, list) else v for k, (v, _) in coords.items()})
+    return variables, coords, {**file_attrs, CHECKSUM_ATTR: _checksum(arrays)}
+
+
+def netcdf_payload(obj, attrs: dict | None = None):
+    """What :func:`write_outputs` writes for a Result (or Dataset): bytes, or a writer.
+
+    Its netCDF bytes, or for a Result over :data:`STREAM_BYTES` a writer that streams the
+    file to the temporary path.
+
+    The writer first checks that the folder has room for the arrays plus 1 MiB (a full disk
+    is then the usual one-line "disk full" error before HDF5 writes anything) and fsyncs the
+    file after HDF5 closes it. The file is the same either way.
+    """
+    if not isinstance(obj, Result):
+        return netcdf_bytes(obj, attrs)
+    size = sum(v.nbytes for v in (*vars(obj).values(), *obj.extra.values()) if isinstance(v, np.ndarray))
+    if size <= STREAM_BYTES:
+        return netcdf_bytes(obj, attrs)
+    parts = _result_parts(obj, attrs)
+
+    def write(tmp: str) -> None:
+        need = size + 2**20
+        free = shutil.disk_usage(os.path.dirname(os.path.abspath(tmp))).free
+        if free < need:
+            raise OSError(errno.ENOSPC, f"No space left on device ({free} bytes free, {need} needed)")
+        _write_netcdf(tmp, *parts)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    return write
+
+
 def netcdf_bytes(obj, attrs: dict | None = None) -> bytes:
     """A :class:`Result` or an xarray Dataset as netCDF-4 bytes, with :data:`CHECKSUM_ATTR` set.
 
@@ -364,13 +413,8 @@ def netcdf_bytes(obj, attrs: dict | None = None) -> bytes:
     extra_attrs = dict(attrs or {})
     if isinstance(obj, Result):
         import io
-        variables, coords, attrs = obj._archive()
-        attrs.update(extra_attrs)
-        arrays = {k: v for k, (_, v, _) in variables.items()}
-        arrays.update({k: np.array(v, dtype=object) if isinstance(v, list) else v for k, (v, _) in coords.items()})
-        attrs = {**attrs, CHECKSUM_ATTR: _checksum(arrays)}
         buf = io.BytesIO()
-        _write_netcdf(buf, variables, coords, attrs)
+        _write_netcdf(buf, *_result_parts(obj, extra_attrs))
         return buf.getvalue()
     ds = obj.copy()
     ds.attrs.update(extra_attrs)
@@ -391,7 +435,7 @@ def verify_checksum(ds, what: str) -> None:
 
 def _os_message(exc: BaseException, path: Path) -> str:
     """One line for an OS error while writing ``path`` (disk full, read-only, permission)."""
-    if isinstance(exc, OSError) and exc.errno == errno.ENOSPC:
+    if (isinstance(exc, OSError) and exc.errno == errno.ENOSPC) or "No space left on device" in str(exc):
         return f"disk full while writing '{path}': free space in '{path.parent}' or write elsewhere."
     if isinstance(exc, OSError) and exc.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
         return f"cannot write '{path}': {exc.strerror} (folder '{path.parent}')."

@@ -11,7 +11,7 @@ from rich.table import Table
 
 from .. import __version__
 from ..errors import ConvergenceError, NumericalError, PyvbiWarning
-from ..results import Result, json_bytes, netcdf_bytes, write_json, write_outputs
+from ..results import Result, json_bytes, netcdf_payload, write_json, write_outputs
 from . import _common
 
 
@@ -64,7 +64,7 @@ def run(
     for w in res.warnings:
         _common.warning(w)
     toml_text = model.read_text(encoding="utf-8", errors="replace")  # for `pyvbi report`
-    files = {output: netcdf_bytes(res, {"model_toml": toml_text})}
+    files = {output: netcdf_payload(res, {"model_toml": toml_text})}
     if summary_json is not None:
         files[summary_json] = json_bytes(summary(res, model, output))
     write_outputs(files)  # one transaction: both files or neither
