@@ -600,7 +600,8 @@ def initial_accelerations(p: Prepared, q, v, qv, vv) -> tuple[np.ndarray, np.nda
     u, ud, R_rest = contact_state(p, 0, q, v, np.zeros_like(q), qv, vv)
     n0, idx = pa.n0[0], pa.idx[0]
     rhs = p.load - C @ v if v.any() else p.load.copy()  # at rest (every solver's t = 0): C v = 0
-    rhs -= K @ q
+    if q.any():  # a bridge starting undeflected (no self-weight, or the static split): K q = 0
+        rhs -= K @ q
     np.add.at(rhs, idx, -n0 * R_rest[:, None])  # - N^T R_rest
     a = p.parts.solve_updated("M", idx, n0, law.D[0, :, 5], rhs)
     if f.n_v:
