@@ -75,36 +75,26 @@ def _env() -> dict:
 
 
 def process_time_of(cmd: list[str], repeats: int = REPEATS) -> tuple[float, float]:
-    """Best wall and CPU time (s) of ``repeats`` runs of the command ``cmd``."""
+    """Best wall time and best CPU time (user + system, s) of ``repeats`` runs of ``cmd`` in the
+    repository root. On a shared machine the CPU time is the steadier figure."""
     import resource
     best, best_cpu = np.inf, np.inf
     for _ in range(repeats):
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, env=_env(), capture_output=True)
-        best = min(best, time.perf_counter() - t0)
+        r = subprocess.run(cmd, capture_output=True, text=True, env=_env(), cwd=ROOT)
+        dt = time.perf_counter() - t0
         r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if r.returncode != 0:
+            raise RuntimeError(f"{' '.join(cmd)} failed: {r.stderr}")
+        best = min(best, dt)
         best_cpu = min(best_cpu, r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
     return best, best_cpu
 
 
 def process_time(args: list[str], repeats: int = REPEATS) -> tuple[float, float]:
-    """Best wall time and best CPU time (user + system, s) of a fresh interpreter running the
-    console script with ``args``. On a shared machine the CPU time is the steadier figure."""
-    import resource
-    best, best_cpu = np.inf, np.inf
-    for _ in range(repeats):
-        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        t0 = time.perf_counter()
-        r = subprocess.run([sys.executable, "-c", CLI, *args], capture_output=True, text=True,
-                           env=_env(), cwd=ROOT)
-        dt = time.perf_counter() - t0
-        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        if r.returncode != 0:
-            raise RuntimeError(f"pyvbi {' '.join(args)} failed: {r.stderr}")
-        best = min(best, dt)
-        best_cpu = min(best_cpu, r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
-    return best, best_cpu
+    """:func:`process_time_of` a fresh interpreter running the console script with ``args``."""
+    return process_time_of([sys.executable, "-c", CLI, *args], repeats)
 
 
 DEPS = r"""

@@ -85,29 +85,56 @@ NARROW_BAND = 16
 
 
 @nb.njit(cache=True, nogil=True)
-def _sweeps(Lt, out, j0):  # pragma: no cover
-    """Forward (column-oriented, axpy) and backward (dot product) sweeps in place, along rows of Lt.
+def _substitute(Lt, x, y, j0, pair):  # pragma: no cover
+    """Forward (axpy) and backward (dot product) sweeps of L L^T x = b in place, along rows of Lt.
 
-    ``out[:j0]`` must be zero (the forward sweep starts at j0).
+    On x alone or, with ``pair``, on x and y together.
+    Narrow bands are bound by each row waiting for the one before, so the diagonal enters as a
+    reciprocal (computed ahead, off that chain) and the back sweep subtracts the nearest term
+    last. With ``pair`` each right-hand side gets the same operations in the same order as
+    alone, and the two independent chains overlap in the CPU. ``x[:j0]`` (and ``y[:j0]``) must
+    be zero: the forward sweep starts at j0.
     """
     n = Lt.shape[0]
     bw = Lt.shape[1] - 1
-    if bw == 0:  # diagonal (modal bridges): no chain to shorten, the two divisions are cheaper
-        for j in range(j0, n):
+    for j in range(j0, n):
+        r = 1.0 / Lt[j, 0]
+        xj = x[j] * r
+        x[j] = xj
+        m = bw if j + bw < n else n - 1 - j
+        if pair:
+            yj = y[j] * r
+            y[j] = yj
+            for i in range(1, m + 1):
+                x[j + i] -= Lt[j, i] * xj
+                y[j + i] -= Lt[j, i] * yj
+        else:
+            for i in range(1, m + 1):
+                x[j + i] -= Lt[j, i] * xj
+    for j in range(n - 1, -1, -1):
+        r = 1.0 / Lt[j, 0]
+        s = x[j]
+        m = bw if j + bw < n else n - 1 - j
+        if pair:
+            t = y[j]
+            for i in range(m, 0, -1):
+                s -= Lt[j, i] * x[j + i]
+                t -= Lt[j, i] * y[j + i]
+            y[j] = t * r
+        else:
+            for i in range(m, 0, -1):
+                s -= Lt[j, i] * x[j + i]
+        x[j] = s * r
+
+
+@nb.njit(cache=True, nogil=True)
+def _sweeps(Lt, out, j0):  # pragma: no cover
+    """Solve L L^T x = b in place in ``out`` by :func:`_substitute` (``out[:j0]`` zero)."""
+    if Lt.shape[1] == 1:  # diagonal (modal bridges): no chain to shorten, the two divisions are cheaper
+        for j in range(j0, Lt.shape[0]):
             out[j] = out[j] / Lt[j, 0] / Lt[j, 0]
         return
-    for j in range(j0, n):
-        xj = out[j] * (1.0 / Lt[j, 0])
-        out[j] = xj
-        m = bw if j + bw < n else n - 1 - j
-        for i in range(1, m + 1):
-            out[j + i] -= Lt[j, i] * xj
-    for j in range(n - 1, -1, -1):
-        s = out[j]
-        m = bw if j + bw < n else n - 1 - j
-        for i in range(m, 0, -1):
-            s -= Lt[j, i] * out[j + i]
-        out[j] = s * (1.0 / Lt[j, 0])
+    _substitute(Lt, out, out, j0, False)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -150,39 +177,6 @@ def unit_solve(Lt: np.ndarray, i: int, out: np.ndarray) -> None:  # pragma: no c
 
 
 @nb.njit(cache=True, nogil=True)
-def _sweeps_pair(Lt, x, y, j0):  # pragma: no cover
-    """:func:`_sweeps` on two right-hand sides at once, each as if alone.
-
-    Each gets the same operations in the same order as alone; the two independent chains of
-    a narrow band overlap in the CPU.
-
-    ``x[:j0]`` and ``y[:j0]`` must be zero.
-    """
-    n = Lt.shape[0]
-    bw = Lt.shape[1] - 1
-    for j in range(j0, n):
-        r = 1.0 / Lt[j, 0]
-        xj = x[j] * r
-        yj = y[j] * r
-        x[j] = xj
-        y[j] = yj
-        m = bw if j + bw < n else n - 1 - j
-        for i in range(1, m + 1):
-            x[j + i] -= Lt[j, i] * xj
-            y[j + i] -= Lt[j, i] * yj
-    for j in range(n - 1, -1, -1):
-        s = x[j]
-        t = y[j]
-        m = bw if j + bw < n else n - 1 - j
-        for i in range(m, 0, -1):
-            s -= Lt[j, i] * x[j + i]
-            t -= Lt[j, i] * y[j + i]
-        r = 1.0 / Lt[j, 0]
-        x[j] = s * r
-        y[j] = t * r
-
-
-@nb.njit(cache=True, nogil=True)
 def unit_solve_pair(Lt: np.ndarray, i: int, x: np.ndarray, j: int, y: np.ndarray) -> None:  # pragma: no cover
     """Columns i and j of A^-1 into ``x`` and ``y``, equal to two :func:`unit_solve` calls.
 
@@ -197,7 +191,7 @@ def unit_solve_pair(Lt: np.ndarray, i: int, x: np.ndarray, j: int, y: np.ndarray
     y[:] = 0.0
     x[i] = 1.0
     y[j] = 1.0
-    _sweeps_pair(Lt, x, y, min(i, j))
+    _substitute(Lt, x, y, min(i, j), True)
 
 
 SOLVE_BLOCK = 32

@@ -415,7 +415,7 @@ class Prepared:
             return self._head
         w = self._window
         if w is None or not (w[0] <= k0 and k1 <= w[1]):
-            w = self._window = None  # released before the next is built: one window alive
+            w = self._window = None  # both names released before the next is built: one window alive
             b1 = min(self.t.size, PATH_CHUNK + 1) if (k0, k1) == (0, 1) else k1
             w = self._window = (k0, b1, *self._build_chunk(k0, b1))
         if k0 == 0 and self._head is None:  # views: they keep at most this first chunk alive

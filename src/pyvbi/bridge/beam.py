@@ -445,19 +445,6 @@ class Beam2D(RayleighDamped):
         return self.deflection_at(np.atleast_1d(q), x_out)
 
     # ----------------------------------------------------------------- contact
-    def locate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Element index, local coordinate xi and a mask of points on the beam."""
-        x = np.asarray(x, float)
-        nodes = self.nodes
-        on = (x >= 0.0) & (x <= nodes[-1])
-        # over the inner nodes: clip(searchsorted(nodes, x, "right") - 1, 0, n_el - 1), one call
-        e = np.searchsorted(nodes[1:-1], x, side="right")
-        h = self.element_props[0][e]
-        xi = np.subtract(x, nodes[e])
-        xi /= h
-        np.minimum(np.maximum(xi, 0.0, out=xi), 1.0, out=xi)  # clip to [0, 1] (NaN stays NaN)
-        return e, xi, on
-
     def contact_rows(self, x: np.ndarray, y: np.ndarray | None = None) -> ContactRows:
         """Contact rows N(x), N'(x), N''(x) (eqs. (1)-(2)) at abscissae x, m.
 
