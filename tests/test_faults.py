@@ -30,7 +30,8 @@ ENV = {**os.environ, "PYTHONPATH": SRC, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_TH
 SMALL = PAPER.read_text().replace("elements_per_span = 30 ", "elements_per_span = 10 ").replace(
     "dt = 0.001 ", "dt = 0.002 ")
 LONG = PAPER.read_text().replace("dt = 0.001 ", "dt = 0.0001").replace(
-    "free_vibration_time = 0.0", "free_vibration_time = 200.0")  # some 2e6 steps: many seconds
+    "elements_per_span = 30 ", "elements_per_span = 300").replace(
+    "free_vibration_time = 0.0", "free_vibration_time = 200.0")  # 2e6 steps of a 600-DOF beam: far over 4 s
 
 
 def _model(tmp_path: Path, text: str = SMALL) -> Path:
@@ -189,8 +190,11 @@ def test_interrupt_while_writing_removes_the_temporary_file(tmp_path, exc):
 
 # ------------------------------------------------------------------- item 7: signals
 def _run_and_signal(args: list[str], sig: int, wait_for=None, delay: float = 4.0, cwd=None):
+    # as from a terminal: Ctrl-C not ignored (a shell starts background jobs with SIGINT ignored,
+    # and a child inherits that, so Python would never raise KeyboardInterrupt)
     p = subprocess.Popen([sys.executable, "-m", "pyvbi.cli", *args], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, env=ENV, cwd=cwd)
+                         stderr=subprocess.PIPE, text=True, env=ENV, cwd=cwd,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     t0 = time.monotonic()
     while time.monotonic() - t0 < 120:
         if p.poll() is not None:

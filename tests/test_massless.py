@@ -82,10 +82,15 @@ def test_massless_dofs_equal_the_condensed_model(method, analysis):
     ref = solve(crossing_model(cond, **analysis), method)
     res = solve(crossing_model(full, **analysis), method)
     if method != "monolithic":
-        # criterion (7) at 1e-12 sits at round-off: STS's per-step counts (summed over ~1e4
-        # iterations) may differ by one at a few steps between two equal models
+        # criterion (7) at 1e-12 sits at round-off: at a step whose last correction lands at
+        # the threshold, STS may take one iteration more or fewer between two equal models
+        # (a change of summation order in a product flips a few dozen of the 1445 steps)
         assert res.converged == ref.converged
-        assert abs(res.iterations - ref.iterations) <= max(2, 2e-4 * ref.iterations)
+        if method == "sts":
+            steps = np.abs(res.extra["iterations_per_step"] - ref.extra["iterations_per_step"])
+            assert steps.max() <= 1 and np.count_nonzero(steps) <= 0.05 * steps.size
+        else:
+            assert abs(res.iterations - ref.iterations) <= 2
     for name in ("bridge_w", "bridge_v", "bridge_a", "contact_force", "vehicle_q", "vehicle_a"):
         assert rel(getattr(res, name), getattr(ref, name)) < TIGHT, name
 

@@ -29,7 +29,7 @@ from pyvbi._banded import (
     unit_solve_pair,
 )
 from pyvbi._kernels import monolithic_loop
-from pyvbi.bridge import PlateDeck
+from pyvbi.bridge import Beam2D, PlateDeck
 from pyvbi.road import ISO8608
 from pyvbi.solvers import prepare
 from pyvbi.solvers.monolithic import Monolithic, influence_cache, start
@@ -111,6 +111,46 @@ def test_pair_of_unit_solves_equals_two_solves_bitwise(n, bw, i, j):
     assert np.abs(x - Ainv[:, i]).max() <= 1e-13 * np.abs(Ainv).max()
 
 
+def textbook_sweeps(Lt: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """L L^T x = b by the textbook substitutions in plain Python floats (IEEE doubles): row j
+    of the forward sweep subtracts L[j, j - d] x[j - d] for d = bw .. 1, then multiplies by
+    1 / L[j, j]; the back sweep likewise with L[j + d, j] x[j + d]. ``Lt[j, d] = L[j + d, j]``."""
+    n, bw = Lt.shape[0], Lt.shape[1] - 1
+    x = [float(v) for v in b]
+    for j in range(n):
+        s = x[j]
+        for d in range(min(bw, j), 0, -1):
+            s -= float(Lt[j - d, d]) * x[j - d]
+        x[j] = s * (1.0 / float(Lt[j, 0]))
+    for j in range(n - 1, -1, -1):
+        s = x[j]
+        for d in range(min(bw, n - 1 - j), 0, -1):
+            s -= float(Lt[j, d]) * x[j + d]
+        x[j] = s * (1.0 / float(Lt[j, 0]))
+    return np.array(x)
+
+
+@pytest.mark.parametrize(("n", "bw"), [(2, 1), (3, 2), (40, 1), (41, 3), (97, 9), (64, 15)])
+def test_narrow_band_sweeps_are_the_textbook_sums_bitwise(n, bw):
+    """The compiled sweeps (nearest term kept in a register, reciprocal diagonal) perform the
+    textbook substitutions operation for operation: bitwise equal to the plain-Python ones,
+    for a general right-hand side, a unit one started at its row, and the pair path."""
+    L = cholesky(to_banded(spd_banded(n, bw, seed=n), bw))
+    b = np.random.default_rng(bw).standard_normal(n)
+    x = b.copy()
+    cho_solve(L, x, x)
+    np.testing.assert_array_equal(x, textbook_sweeps(L, b))
+    i = n // 2
+    e = np.zeros(n)
+    e[i] = 1.0
+    y, z = np.empty(n), np.empty(n)
+    unit_solve_pair(L, i, y, n - 1, z)
+    np.testing.assert_array_equal(y, textbook_sweeps(L, e))
+    e[:] = 0.0
+    e[n - 1] = 1.0
+    np.testing.assert_array_equal(z, textbook_sweeps(L, e))
+
+
 def test_peak_memory_of_a_chunked_run_does_not_grow_with_its_chunks(monkeypatch):
     """Issue 9 part 1: one path chunk alive at a time (besides the kept head), so the traced
     peak of the stepping minus its outputs is the same for 2 and for 8 chunks."""
@@ -148,16 +188,24 @@ def test_peak_memory_of_a_chunked_run_does_not_grow_with_its_chunks(monkeypatch)
 
 
 def test_symmetric_csr_product_matches_scipy():
+    """Both paths of the product: CSR entries (a deck, half band >= 16) and upper diagonals (a
+    beam), plus a diagonal matrix and an all-zero one (an undamped bridge's C), against scipy."""
     deck = PlateDeck(length=10.0, width=4.0, thickness=0.5, E=3e10, nu=0.2, density=2500.0, nx=8, ny=3,
                      damping_ratio=0.02)
     M, C, _ = deck.matrices()
-    x = np.random.default_rng(2).standard_normal(M.shape[0])
-    for A in (M, C):
-        out = np.ones(M.shape[0])
+    Mb, Cb, _ = Beam2D(spans=[12.0, 9.0], EI=2e9, mass_per_length=8e3, elements_per_span=[12, 9],
+                       damping_ratio=0.03).matrices()
+    n = Mb.shape[0]
+    cases = [(M, 0), (C, 0), (Mb, 4), (Cb, 4), (sp.diags(np.arange(1.0, n + 1)), 0), (sp.csr_matrix((n, n)), 0)]
+    for A, rows in cases:
+        x = np.random.default_rng(2).standard_normal(A.shape[0])
+        out = np.ones(A.shape[0])
         S = sym_csr(A)
-        sym_csr_sub_parts(S.diag, S.indptr, S.indices, S.data, x, out)
+        assert S.band.shape[0] == rows
+        sym_csr_sub_parts(S.diag, S.indptr, S.indices, S.data, S.band, x, out)
         ref = 1.0 - A @ x
-        assert np.abs(out - ref).max() <= 1e-14 * np.abs(A @ x).max()
+        assert np.abs(out - ref).max() <= 1e-14 * max(np.abs(A @ x).max(), 1.0)
+    assert sym_csr(sp.csr_matrix((n, n))).diag.size == 0  # nothing to multiply
 
 
 def deck_prepared(steps: int = 400):
@@ -212,6 +260,57 @@ def test_cached_influence_columns_give_the_per_wheel_solve(measured):
             measured(f"rel_diff_{name}", d)
             assert d < 1e-11, name
     assert np.abs(direct.R).max() > 1e4  # the car is on the deck
+
+
+def test_cached_columns_on_a_beam_give_the_per_wheel_solve():
+    """Narrow band (the compiled sweeps): a two-axle vehicle on a 120-element beam, the columns
+    of the element a wheel enters next solved with those of its own (four per sweep), with every
+    column kept and with rows replaced as the axles move (12 rows: the lookahead must not take
+    a row read at this step). Kept and replaced columns give bitwise the same run (each column
+    is bitwise that of its own solve, whichever sweep solved it), and both the results of one
+    solve per wheel and step to round-off."""
+    from pyvbi.vehicle import two_axle_truck
+    beam = Beam2D(spans=(20.0, 16.0), EI=2e10, mass_per_length=1.2e4, elements_per_span=(64, 56),
+                  damping_ratio=0.02)
+    model = pyvbi.Model(beam, (Crossing(two_axle_truck(), 20.0, start=0.0),),
+                        analysis=pyvbi.Analysis(dt=2e-4, duration=0.6))
+    p = prepare(model)
+    n = p.q_init.size
+    direct, c0 = run_monolithic(p, 0)
+    kept, c1 = run_monolithic(p, 1 << 30)
+    small, c2 = run_monolithic(p, 8 * n * 12)
+    assert c0.Y.shape[0] == 0 and c2.Y.shape[0] == 12 and (c2.dof >= 0).sum() == 12
+    assert int((c1.dof >= 0).sum()) > 60  # the axles crossed some 30 elements each
+    c = p.model.analysis.newmark_bridge.coefficients(p.dt)
+    wmax, qvmax = np.abs(direct.w).max(), np.abs(direct.qv).max()
+    # as in the deck test above, for the vehicle too (its velocities are small on a smooth road)
+    scale = {"v": c[1] * wmax, "a": c[0] * wmax, "vv": c[1] * qvmax, "av": c[0] * qvmax}
+    for name in ("R", "w", "v", "a", "qv", "vv", "av"):
+        np.testing.assert_array_equal(getattr(small, name), getattr(kept, name), err_msg=name)
+        ref = getattr(direct, name)
+        # sum_j N_j A^-1 e_j against A^-1 sum_j N_j e_j, over 3000 coupled steps: 1e-11 to 4e-11
+        # (the code before the four-column sweeps gave 2e-11 to 7e-11)
+        assert np.abs(getattr(kept, name) - ref).max() < 1e-10 * scale.get(name, np.abs(ref).max()), name
+    assert np.abs(direct.R).max() > 1e4
+
+
+@pytest.mark.parametrize(("n", "bw"), [(9, 0), (40, 3), (101, 7), (300, 16)])
+def test_unit_solve_rows_equals_single_solves_bitwise(n, bw):
+    """unit_solve_rows (four per sweep, then a pair, then one; wide bands and diagonals alone)
+    = one unit_solve per column, for 1 to 7 columns in rows of Y in any order."""
+    from pyvbi._banded import unit_solve_rows
+    L = cholesky(to_banded(spd_banded(n, bw, seed=5), bw))
+    rng = np.random.default_rng(n)
+    for m in range(1, 8):
+        dofs = rng.choice(n, m, replace=False).astype(np.int64)
+        rows = rng.permutation(10)[:m].astype(np.int64)
+        Y = np.full((10, n), 3.0)
+        unit_solve_rows(L, dofs, rows, m, Y)
+        for r in range(m):
+            ref = np.full(n, 7.0)
+            unit_solve(L, int(dofs[r]), ref)
+            np.testing.assert_array_equal(Y[rows[r]], ref)
+        assert (np.delete(Y, rows, axis=0) == 3.0).all()
 
 
 def test_prefetch_on_a_plate_keeps_the_reference_results(monkeypatch):

@@ -62,22 +62,40 @@ def cholesky(ab: np.ndarray) -> np.ndarray:
 
 
 class SymCSR(NamedTuple):
-    """A symmetric sparse matrix as its strict upper triangle in CSR plus its diagonal."""
+    """A symmetric sparse matrix for the products of the compiled loops (:func:`sym_csr_sub_parts`).
+
+    Its strict upper triangle in CSR plus its diagonal; for half bandwidths from 1 to below
+    :data:`NARROW_BAND` (beams) also its upper diagonals ``band[d, i] = A[i, i + d]``, shape
+    (bw + 1, n), through which the product then runs (contiguous, no index reads), else
+    ``band`` has no rows. A matrix with no non-zero entry (an undamped bridge's C) has an
+    empty ``diag`` and no rows, so its product does nothing.
+    """
 
     indptr: np.ndarray
     indices: np.ndarray
     data: np.ndarray
     diag: np.ndarray
+    band: np.ndarray
 
 
 def sym_csr(A: sp.spmatrix) -> SymCSR:
     """The :class:`SymCSR` form of a symmetric sparse matrix (its lower triangle is not read)."""
     A = sp.csr_matrix(A, dtype=float)
+    n = A.shape[0]
     U = sp.triu(A, 1).tocsr()
     U.eliminate_zeros()
     U.sort_indices()
-    return SymCSR(U.indptr.astype(np.int64), U.indices.astype(np.int64), np.ascontiguousarray(U.data),
-                  np.ascontiguousarray(A.diagonal()))
+    diag = np.ascontiguousarray(A.diagonal())
+    if U.nnz == 0 and not diag.any():
+        return SymCSR(np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0), np.zeros((0, n)))
+    bw = bandwidth(U)
+    band = np.zeros((0, n))
+    if 1 <= bw < NARROW_BAND:
+        band = np.zeros((bw + 1, n))
+        band[0] = diag
+        rows = np.repeat(np.arange(n), np.diff(U.indptr))
+        band[U.indices - rows, rows] = U.data
+    return SymCSR(U.indptr.astype(np.int64), U.indices.astype(np.int64), np.ascontiguousarray(U.data), diag, band)
 
 
 NARROW_BAND = 16
@@ -86,45 +104,114 @@ NARROW_BAND = 16
 
 @nb.njit(cache=True, nogil=True)
 def _substitute(Lt, x, y, j0, pair):  # pragma: no cover
-    """Forward (axpy) and backward (dot product) sweeps of L L^T x = b in place, along rows of Lt.
+    """Forward and backward sweeps of L L^T x = b in place, both as dot products along the band.
 
     On x alone or, with ``pair``, on x and y together.
-    Narrow bands are bound by each row waiting for the one before, so the diagonal enters as a
-    reciprocal (computed ahead, off that chain) and the back sweep subtracts the nearest term
-    last. With ``pair`` each right-hand side gets the same operations in the same order as
-    alone, and the two independent chains overlap in the CPU. ``x[:j0]`` (and ``y[:j0]``) must
-    be zero: the forward sweep starts at j0.
+    Narrow bands are bound by each row waiting for the one before, so that chain is kept
+    short: the diagonal enters as a reciprocal (computed ahead, off the chain), the nearest
+    term is subtracted last and comes from a register (the row just solved) rather than
+    back from memory. The sums are those of the textbook sweeps, term by term, so the result
+    is bitwise that of the column-oriented (axpy) forward sweep. With ``pair`` each
+    right-hand side gets the same operations in the same order as alone, and the two
+    independent chains overlap in the CPU. ``x[:j0]`` (and ``y[:j0]``) must be zero: the
+    forward sweep starts at j0.
     """
     n = Lt.shape[0]
     bw = Lt.shape[1] - 1
+    px = 0.0  # the row solved last, x[j - 1] in the forward sweep and x[j + 1] in the back sweep
+    py = 0.0
     for j in range(j0, n):
         r = 1.0 / Lt[j, 0]
-        xj = x[j] * r
-        x[j] = xj
-        m = bw if j + bw < n else n - 1 - j
-        if pair:
-            yj = y[j] * r
-            y[j] = yj
-            for i in range(1, m + 1):
-                x[j + i] -= Lt[j, i] * xj
-                y[j + i] -= Lt[j, i] * yj
-        else:
-            for i in range(1, m + 1):
-                x[j + i] -= Lt[j, i] * xj
-    for j in range(n - 1, -1, -1):
-        r = 1.0 / Lt[j, 0]
+        m = bw if j - bw >= j0 else j - j0
         s = x[j]
-        m = bw if j + bw < n else n - 1 - j
         if pair:
             t = y[j]
-            for i in range(m, 0, -1):
+            for d in range(m, 1, -1):
+                s -= Lt[j - d, d] * x[j - d]
+                t -= Lt[j - d, d] * y[j - d]
+            if m >= 1:
+                s -= Lt[j - 1, 1] * px
+                t -= Lt[j - 1, 1] * py
+            py = t * r
+            y[j] = py
+        else:
+            for d in range(m, 1, -1):
+                s -= Lt[j - d, d] * x[j - d]
+            if m >= 1:
+                s -= Lt[j - 1, 1] * px
+        px = s * r
+        x[j] = px
+    for j in range(n - 1, -1, -1):
+        r = 1.0 / Lt[j, 0]
+        m = bw if j + bw < n else n - 1 - j
+        s = x[j]
+        if pair:
+            t = y[j]
+            for i in range(m, 1, -1):
                 s -= Lt[j, i] * x[j + i]
                 t -= Lt[j, i] * y[j + i]
-            y[j] = t * r
+            if m >= 1:
+                s -= Lt[j, 1] * px
+                t -= Lt[j, 1] * py
+            py = t * r
+            y[j] = py
         else:
-            for i in range(m, 0, -1):
+            for i in range(m, 1, -1):
                 s -= Lt[j, i] * x[j + i]
-        x[j] = s * r
+            if m >= 1:
+                s -= Lt[j, 1] * px
+        px = s * r
+        x[j] = px
+
+
+@nb.njit(cache=True, nogil=True)
+def _substitute4(Lt, x0, x1, x2, x3, j0):  # pragma: no cover
+    """:func:`_substitute` on x0 .. x3 together: four independent chains.
+
+    Each vector gets the same operations in the same order as alone (bitwise equal to four
+    single sweeps); a narrow band's sweep is bound by its chain of dependencies, so four
+    overlapping chains take about twice the time of one (benchmarks/README.md). ``x[:j0]``
+    must be zero in each.
+    """
+    n = Lt.shape[0]
+    bw = Lt.shape[1] - 1
+    p0 = p1 = p2 = p3 = 0.0  # the row solved last of each chain, kept in registers
+    for j in range(j0, n):
+        r = 1.0 / Lt[j, 0]
+        m = bw if j - bw >= j0 else j - j0
+        s0, s1, s2, s3 = x0[j], x1[j], x2[j], x3[j]
+        for d in range(m, 1, -1):
+            c = Lt[j - d, d]
+            s0 -= c * x0[j - d]
+            s1 -= c * x1[j - d]
+            s2 -= c * x2[j - d]
+            s3 -= c * x3[j - d]
+        if m >= 1:
+            c = Lt[j - 1, 1]
+            s0 -= c * p0
+            s1 -= c * p1
+            s2 -= c * p2
+            s3 -= c * p3
+        p0, p1, p2, p3 = s0 * r, s1 * r, s2 * r, s3 * r
+        x0[j], x1[j], x2[j], x3[j] = p0, p1, p2, p3
+    for j in range(n - 1, -1, -1):
+        r = 1.0 / Lt[j, 0]
+        m = bw if j + bw < n else n - 1 - j
+        s0, s1, s2, s3 = x0[j], x1[j], x2[j], x3[j]
+        for d in range(m, 1, -1):
+            c = Lt[j, d]
+            s0 -= c * x0[j + d]
+            s1 -= c * x1[j + d]
+            s2 -= c * x2[j + d]
+            s3 -= c * x3[j + d]
+        if m >= 1:
+            c = Lt[j, 1]
+            s0 -= c * p0
+            s1 -= c * p1
+            s2 -= c * p2
+            s3 -= c * p3
+        p0, p1, p2, p3 = s0 * r, s1 * r, s2 * r, s3 * r
+        x0[j], x1[j], x2[j], x3[j] = p0, p1, p2, p3
 
 
 @nb.njit(cache=True, nogil=True)
@@ -194,6 +281,34 @@ def unit_solve_pair(Lt: np.ndarray, i: int, x: np.ndarray, j: int, y: np.ndarray
     _substitute(Lt, x, y, min(i, j), True)
 
 
+@nb.njit(cache=True, nogil=True)
+def unit_solve_rows(Lt: np.ndarray, dofs: np.ndarray, rows: np.ndarray, m: int, Y: np.ndarray) -> None:  # pragma: no cover
+    """Columns dofs[r] of A^-1 into rows ``Y[rows[r]]`` (r < m), equal to m :func:`unit_solve` calls.
+
+    Narrow bands sweep four at a time (:func:`_substitute4`, about half the time per column
+    of a pair), then a pair; wide bands and diagonal factors solve each alone. Units: m/N.
+    """
+    if Lt.shape[1] - 1 >= NARROW_BAND or Lt.shape[1] == 1:
+        for r in range(m):
+            unit_solve(Lt, dofs[r], Y[rows[r]])
+        return
+    j0 = Lt.shape[0]
+    for r in range(m):
+        y = Y[rows[r]]
+        y[:] = 0.0
+        y[dofs[r]] = 1.0
+    r = 0
+    while r + 4 <= m:
+        j0 = min(min(dofs[r], dofs[r + 1]), min(dofs[r + 2], dofs[r + 3]))
+        _substitute4(Lt, Y[rows[r]], Y[rows[r + 1]], Y[rows[r + 2]], Y[rows[r + 3]], j0)
+        r += 4
+    if r + 2 <= m:
+        _substitute(Lt, Y[rows[r]], Y[rows[r + 1]], min(dofs[r], dofs[r + 1]), True)
+        r += 2
+    if r < m:
+        _sweeps(Lt, Y[rows[r]], dofs[r])
+
+
 SOLVE_BLOCK = 32
 """Rows per block of :func:`cho_solve_many` (measured best of 32, 64, 128 on bench_3d's decks)."""
 
@@ -250,7 +365,8 @@ def cho_solve_many(Lt: np.ndarray, X: np.ndarray, m: int, j0: int) -> None:  # p
     C-contiguous with rows of length n (its Fortran view is n x rows, leading dimension n);
     ``X[:m, :j0]`` must be zero (the forward sweep starts at the block holding row j0: unit
     right-hand sides e_i with i >= j0). Half bandwidths below :data:`NARROW_BAND` use the
-    compiled sweeps per row. Golub & Van Loan, Matrix Computations (4th ed.), 3.1.4 (block
+    compiled sweeps, four rows at a time (:func:`_substitute4`), bitwise equal to one by one.
+    Golub & Van Loan, Matrix Computations (4th ed.), 3.1.4 (block
     triangular substitution) and 4.3 (banded Cholesky). Units: those of A^-1 b (m for
     loads b in N; m/N for the influence columns A^-1 e_i of :func:`unit_solve_many`).
     """
@@ -259,8 +375,17 @@ def cho_solve_many(Lt: np.ndarray, X: np.ndarray, m: int, j0: int) -> None:  # p
     if m <= 0 or n == 0:
         return
     if b < NARROW_BAND:
-        for r in range(m):
+        r = 0
+        if b > 0:  # four chains at a time, then a pair (diagonal factors: each row alone)
+            while r + 4 <= m:
+                _substitute4(Lt, X[r], X[r + 1], X[r + 2], X[r + 3], j0)
+                r += 4
+            if r + 2 <= m:
+                _substitute(Lt, X[r], X[r + 1], j0, True)
+                r += 2
+        while r < m:
             _sweeps(Lt, X[r], j0)
+            r += 1
         return
     bs = min(SOLVE_BLOCK, b)
     Lf = Lt.reshape(-1)
@@ -322,15 +447,28 @@ def unit_solve_many(Lt: np.ndarray, dofs: np.ndarray, m: int, X: np.ndarray) -> 
 
 
 @nb.njit(cache=True, nogil=True)
-def sym_csr_sub_parts(diag, indptr, indices, data, x, out) -> None:  # pragma: no cover
+def sym_csr_sub_parts(diag, indptr, indices, data, band, x, out) -> None:  # pragma: no cover
     """Out -= S x for a :class:`SymCSR` matrix S given by its arrays.
 
-    Each stored entry is used for both triangles; compiled loops unpack the arrays once,
+    Narrow bands run along the diagonals of ``band``, each once for the upper and once for
+    the lower triangle (loops without index reads, which the compiler vectorises); otherwise
+    each stored CSR entry is used for both triangles. Compiled loops unpack the arrays once,
     before their steps.
     """
-    for i in range(out.shape[0]):
+    n = diag.shape[0]
+    if band.shape[0] > 0:
+        for i in range(n):
+            out[i] -= band[0, i] * x[i]
+        for d in range(1, band.shape[0]):
+            bd = band[d]
+            for i in range(n - d):
+                out[i] -= bd[i] * x[i + d]
+            for i in range(n - d):
+                out[i + d] -= bd[i] * x[i]
+        return
+    for i in range(n):
         out[i] -= diag[i] * x[i]
-    for i in range(out.shape[0]):
+    for i in range(indptr.shape[0] - 1):
         s = 0.0
         xi = x[i]
         for p in range(indptr[i], indptr[i + 1]):

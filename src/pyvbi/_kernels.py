@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from ._banded import SymCSR, cho_solve, sym_csr_sub_parts, unit_solve, unit_solve_many, unit_solve_pair
+from ._banded import SymCSR, cho_solve, sym_csr_sub_parts, unit_solve, unit_solve_many, unit_solve_rows
 from ._contact import (
     dot_row,
     dot_row_at,
@@ -124,17 +124,17 @@ def _correct(q, v, a, c, vhat, ahat):  # pragma: no cover
 def _bridge_rhs(b, ahat, vhat, out):  # pragma: no cover
     """Newmark right-hand side out = F - M ahat - C vhat of the bridge bundle b (N)."""
     M, C = b.M, b.C
-    _rhs_parts(b.F, M.diag, M.indptr, M.indices, M.data, C.diag, C.indptr, C.indices, C.data,
-               ahat, vhat, out)
+    _rhs_parts(b.F, M.diag, M.indptr, M.indices, M.data, M.band, C.diag, C.indptr, C.indices, C.data,
+               C.band, ahat, vhat, out)
 
 
 @nb.njit(cache=True, nogil=True)
-def _rhs_parts(F, Md, Mp, Mi, Mx, Cd, Cp, Ci, Cx, ahat, vhat, out):  # pragma: no cover
+def _rhs_parts(F, Md, Mp, Mi, Mx, Mb, Cd, Cp, Ci, Cx, Cb, ahat, vhat, out):  # pragma: no cover
     """:func:`_bridge_rhs` on the arrays of the bundle (a compiled loop unpacks them once)."""
     for i in range(out.shape[0]):
         out[i] = F[i]
-    sym_csr_sub_parts(Md, Mp, Mi, Mx, ahat, out)
-    sym_csr_sub_parts(Cd, Cp, Ci, Cx, vhat, out)
+    sym_csr_sub_parts(Md, Mp, Mi, Mx, Mb, ahat, out)
+    sym_csr_sub_parts(Cd, Cp, Ci, Cx, Cb, vhat, out)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -271,10 +271,12 @@ def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: n
     ``idx``, ``N0``: the path's contact rows; ``Y`` ... ``filled``: the arrays of the
     :class:`InfluenceCache` (passed unpacked: the step loop takes them out of the tuple once).
 
-    The columns of the DOFs under the wheel that are missing are computed (one solve each)
-    only if the wheel stays in this element for at least half as many steps as there are
-    missing columns (each column serves the two elements that share its node; else one solve
-    per step is cheaper), and only if enough rows not read at this step can be replaced.
+    The columns of the DOFs under the wheel that are missing are computed only if the wheel
+    stays in this element for at least half as many steps as there are missing columns (each
+    column serves the two elements that share its node; else one solve per step is cheaper),
+    and only if enough rows not read at this step can be replaced. The missing columns of the
+    element the wheel enters next are solved with them while rows are free (up to four in one
+    sweep, :func:`pyvbi._banded.unit_solve_rows`; each column is bitwise the same as alone).
     """
     width = idx.shape[2]
     nt = idx.shape[0]
@@ -300,34 +302,72 @@ def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: n
                     free += 1
         if free < missing:
             return False
-    pend = -1  # a slot whose column waits to be solved together with the next one
+    if missing == 0:
+        for j in range(width):
+            if N0[kp, w, j] != 0.0:
+                s = slot[idx[kp, w, j]]
+                used[s] = max(used[s], k)
+        return True
+    want = np.empty(2 * width, np.int64)  # the DOFs whose columns are solved now
+    rows = np.empty(2 * width, np.int64)  # and their rows of Y
+    m = 0
     for j in range(width):
         i = idx[kp, w, j]
         if N0[kp, w, j] == 0.0:
             continue
         s = slot[i]
         if s < 0:
-            if filled[0] < cap:
-                s = filled[0]
-                filled[0] += 1
-            else:
-                s = 0
-                for t in range(1, cap):
-                    if used[t] < used[s]:
-                        s = t
-            if dof[s] >= 0:
-                slot[dof[s]] = -1
-            dof[s] = i
-            slot[i] = s
-            if pend < 0:
-                pend = s
-            else:
-                unit_solve_pair(L, dof[pend], Y[pend], i, Y[s])
-                pend = -1
+            s = _take_row(Y.shape[0], slot, dof, used, filled, i)  # the check above left enough rows
+            want[m] = i
+            rows[m] = s
+            m += 1
         used[s] = max(used[s], k)
-    if pend >= 0:
-        unit_solve(L, dof[pend], Y[pend])
+    # the missing columns of the element the wheel enters next as well, so that up to four
+    # are solved by one sweep (pyvbi._banded.unit_solve_rows), in rows nobody reads from step k
+    kk = kp + 1
+    while kk < nt and _same_element(idx, kp, kk, w):
+        kk += 1
+    if kk < nt:
+        for j in range(width):
+            i = idx[kk, w, j]
+            if m == 4 or N0[kk, w, j] == 0.0 or slot[i] >= 0:
+                continue
+            if filled[0] >= cap and _least_used(used) >= k:
+                break
+            s = _take_row(cap, slot, dof, used, filled, i)
+            used[s] = k + kk - kp
+            want[m] = i
+            rows[m] = s
+            m += 1
+    unit_solve_rows(L, want, rows, m, Y)
     return True
+
+
+@nb.njit(cache=True, nogil=True)
+def _least_used(used):  # pragma: no cover
+    """Smallest ``used`` of the cache rows (the step after which the least recently used row is free)."""
+    u = used[0]
+    for t in range(1, used.shape[0]):
+        u = min(u, used[t])
+    return u
+
+
+@nb.njit(cache=True, nogil=True)
+def _take_row(cap, slot, dof, used, filled, i):  # pragma: no cover
+    """A row of the :class:`InfluenceCache` for DOF i: the next unused one, else the least recently used."""
+    if filled[0] < cap:
+        s = filled[0]
+        filled[0] += 1
+    else:
+        s = 0
+        for t in range(1, cap):
+            if used[t] < used[s]:
+                s = t
+    if dof[s] >= 0:
+        slot[dof[s]] = -1
+    dof[s] = i
+    slot[i] = s
+    return s
 
 
 @nb.njit(cache=True, nogil=True)
@@ -543,16 +583,16 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
     L = bridge.L
     coupled = path.coupled
     F, Mb, Cb = bridge.F, bridge.M, bridge.C
-    Md, Mp, Mi, Mx = Mb.diag, Mb.indptr, Mb.indices, Mb.data
+    Md, Mp, Mi, Mx, Mn = Mb.diag, Mb.indptr, Mb.indices, Mb.data, Mb.band
     lkcv, lccv, fkcv, fccv, Av = law.kcv, law.ccv, fleet.kcv, fleet.ccv, fleet.Av
     fW, fM, fC = fleet.W, fleet.M, fleet.C
     bcoef, fcoef = bridge.coef, fleet.coef
-    Cd, Cp, Ci, Cx = Cb.diag, Cb.indptr, Cb.indices, Cb.data
+    Cd, Cp, Ci, Cx, Cn = Cb.diag, Cb.indptr, Cb.indices, Cb.data, Cb.band
     for k in range(k0, k1):
         kp = k - kb
         _predict(q, v, a, bcoef, vhat, ahat)
         _predict(qv, vv, av, fcoef, vhv, ahv)
-        _rhs_parts(F, Md, Mp, Mi, Mx, Cd, Cp, Ci, Cx, ahat, vhat, rhs)
+        _rhs_parts(F, Md, Mp, Mi, Mx, Mn, Cd, Cp, Ci, Cx, Cn, ahat, vhat, rhs)
         _dense_rhs(fW, fM, fC, ahv, vhv, bv)
         # known parts of the contact forces and of the ground motion (q = 0 in them)
         for w in range(nw):
