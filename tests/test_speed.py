@@ -26,7 +26,7 @@ from pyvbi._banded import (
     to_banded,
     unit_solve,
     unit_solve_many,
-    unit_solve_pair,
+    unit_solve_rows,
 )
 from pyvbi._kernels import monolithic_loop
 from pyvbi.bridge import Beam2D, PlateDeck
@@ -96,21 +96,6 @@ def test_blocked_solve_matches_scipy_banded_solve(n, bw, nrhs):
     assert np.abs(Y[0] - y).max() <= 1e-12 * np.abs(y).max()
 
 
-@pytest.mark.parametrize(("n", "bw", "i", "j"), [(1, 0, 0, 0), (9, 3, 4, 5), (9, 3, 8, 0), (300, 15, 120, 121),
-                                                (300, 16, 7, 200)])
-def test_pair_of_unit_solves_equals_two_solves_bitwise(n, bw, i, j):
-    """unit_solve_pair (one sweep, two chains below NARROW_BAND; two solves above) = two unit_solve calls."""
-    L = cholesky(to_banded(spd_banded(n, bw, seed=3), bw))
-    x, y, xr, yr = (np.full(n, 7.0) for _ in range(4))
-    unit_solve_pair(L, i, x, j, y)
-    unit_solve(L, i, xr)
-    unit_solve(L, j, yr)
-    np.testing.assert_array_equal(x, xr)
-    np.testing.assert_array_equal(y, yr)
-    Ainv = np.linalg.inv(spd_banded(n, bw, seed=3).toarray())
-    assert np.abs(x - Ainv[:, i]).max() <= 1e-13 * np.abs(Ainv).max()
-
-
 def textbook_sweeps(Lt: np.ndarray, b: np.ndarray) -> np.ndarray:
     """L L^T x = b by the textbook substitutions in plain Python floats (IEEE doubles): row j
     of the forward sweep subtracts L[j, j - d] x[j - d] for d = bw .. 1, then multiplies by
@@ -143,8 +128,9 @@ def test_narrow_band_sweeps_are_the_textbook_sums_bitwise(n, bw):
     i = n // 2
     e = np.zeros(n)
     e[i] = 1.0
-    y, z = np.empty(n), np.empty(n)
-    unit_solve_pair(L, i, y, n - 1, z)
+    Y = np.empty((2, n))
+    unit_solve_rows(L, np.array([i, n - 1]), np.array([0, 1]), 2, Y)
+    y, z = Y
     np.testing.assert_array_equal(y, textbook_sweeps(L, e))
     e[:] = 0.0
     e[n - 1] = 1.0
@@ -298,7 +284,6 @@ def test_cached_columns_on_a_beam_give_the_per_wheel_solve():
 def test_unit_solve_rows_equals_single_solves_bitwise(n, bw):
     """unit_solve_rows (four per sweep, then a pair, then one; wide bands and diagonals alone)
     = one unit_solve per column, for 1 to 7 columns in rows of Y in any order."""
-    from pyvbi._banded import unit_solve_rows
     L = cholesky(to_banded(spd_banded(n, bw, seed=5), bw))
     rng = np.random.default_rng(n)
     for m in range(1, 8):

@@ -103,63 +103,37 @@ NARROW_BAND = 16
 
 
 @nb.njit(cache=True, nogil=True)
-def _substitute(Lt, x, y, j0, pair):  # pragma: no cover
+def _substitute(Lt, x, j0):  # pragma: no cover
     """Forward and backward sweeps of L L^T x = b in place, both as dot products along the band.
 
-    On x alone or, with ``pair``, on x and y together.
     Narrow bands are bound by each row waiting for the one before, so that chain is kept
     short: the diagonal enters as a reciprocal (computed ahead, off the chain), the nearest
     term is subtracted last and comes from a register (the row just solved) rather than
-    back from memory. The sums are those of the textbook sweeps, term by term, so the result
-    is bitwise that of the column-oriented (axpy) forward sweep. With ``pair`` each
-    right-hand side gets the same operations in the same order as alone, and the two
-    independent chains overlap in the CPU. ``x[:j0]`` (and ``y[:j0]``) must be zero: the
-    forward sweep starts at j0.
+    back from memory. The operations are those of the textbook substitutions, term by term
+    (tests/test_speed.py compares them bitwise). :func:`_substitute4` is the same sweep on
+    four right-hand sides at once. ``x[:j0]`` must be zero: the forward sweep starts at j0.
     """
     n = Lt.shape[0]
     bw = Lt.shape[1] - 1
     px = 0.0  # the row solved last, x[j - 1] in the forward sweep and x[j + 1] in the back sweep
-    py = 0.0
     for j in range(j0, n):
         r = 1.0 / Lt[j, 0]
         m = bw if j - bw >= j0 else j - j0
         s = x[j]
-        if pair:
-            t = y[j]
-            for d in range(m, 1, -1):
-                s -= Lt[j - d, d] * x[j - d]
-                t -= Lt[j - d, d] * y[j - d]
-            if m >= 1:
-                s -= Lt[j - 1, 1] * px
-                t -= Lt[j - 1, 1] * py
-            py = t * r
-            y[j] = py
-        else:
-            for d in range(m, 1, -1):
-                s -= Lt[j - d, d] * x[j - d]
-            if m >= 1:
-                s -= Lt[j - 1, 1] * px
+        for d in range(m, 1, -1):
+            s -= Lt[j - d, d] * x[j - d]
+        if m >= 1:
+            s -= Lt[j - 1, 1] * px
         px = s * r
         x[j] = px
     for j in range(n - 1, -1, -1):
         r = 1.0 / Lt[j, 0]
         m = bw if j + bw < n else n - 1 - j
         s = x[j]
-        if pair:
-            t = y[j]
-            for i in range(m, 1, -1):
-                s -= Lt[j, i] * x[j + i]
-                t -= Lt[j, i] * y[j + i]
-            if m >= 1:
-                s -= Lt[j, 1] * px
-                t -= Lt[j, 1] * py
-            py = t * r
-            y[j] = py
-        else:
-            for i in range(m, 1, -1):
-                s -= Lt[j, i] * x[j + i]
-            if m >= 1:
-                s -= Lt[j, 1] * px
+        for d in range(m, 1, -1):
+            s -= Lt[j, d] * x[j + d]
+        if m >= 1:
+            s -= Lt[j, 1] * px
         px = s * r
         x[j] = px
 
@@ -169,9 +143,9 @@ def _substitute4(Lt, x0, x1, x2, x3, j0):  # pragma: no cover
     """:func:`_substitute` on x0 .. x3 together: four independent chains.
 
     Each vector gets the same operations in the same order as alone (bitwise equal to four
-    single sweeps); a narrow band's sweep is bound by its chain of dependencies, so four
-    overlapping chains take about twice the time of one (benchmarks/README.md). ``x[:j0]``
-    must be zero in each.
+    single sweeps); a narrow band's sweep is bound by its chain of dependencies, so the four
+    chains overlap in the CPU: 8.7 us per column against about 30 alone on the 4000-DOF beam
+    (docs/theory.md, "Monolithic step"). ``x[:j0]`` must be zero in each.
     """
     n = Lt.shape[0]
     bw = Lt.shape[1] - 1
@@ -221,7 +195,7 @@ def _sweeps(Lt, out, j0):  # pragma: no cover
         for j in range(j0, Lt.shape[0]):
             out[j] = out[j] / Lt[j, 0] / Lt[j, 0]
         return
-    _substitute(Lt, out, out, j0, False)
+    _substitute(Lt, out, j0)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -264,49 +238,40 @@ def unit_solve(Lt: np.ndarray, i: int, out: np.ndarray) -> None:  # pragma: no c
 
 
 @nb.njit(cache=True, nogil=True)
-def unit_solve_pair(Lt: np.ndarray, i: int, x: np.ndarray, j: int, y: np.ndarray) -> None:  # pragma: no cover
-    """Columns i and j of A^-1 into ``x`` and ``y``, equal to two :func:`unit_solve` calls.
+def _sweep_rows(Lt, X, rows, m, starts) -> None:  # pragma: no cover
+    """:func:`_sweeps` on rows ``X[rows[r]]`` (r < m) of a narrow band, ``X[rows[r], :starts[r]]`` zero.
 
-    Narrow bands sweep both together (about the time of one); wide bands and diagonal factors
-    solve each alone.
+    Four rows per sweep (:func:`_substitute4`), the rest one by one: bitwise equal to one
+    sweep each. Diagonal factors solve each row alone.
     """
-    if Lt.shape[1] - 1 >= NARROW_BAND or Lt.shape[1] == 1:  # wide bands and diagonals: alone
-        unit_solve(Lt, i, x)
-        unit_solve(Lt, j, y)
-        return
-    x[:] = 0.0
-    y[:] = 0.0
-    x[i] = 1.0
-    y[j] = 1.0
-    _substitute(Lt, x, y, min(i, j), True)
+    r = 0
+    if Lt.shape[1] > 1:
+        while r + 4 <= m:
+            j0 = min(min(starts[r], starts[r + 1]), min(starts[r + 2], starts[r + 3]))
+            _substitute4(Lt, X[rows[r]], X[rows[r + 1]], X[rows[r + 2]], X[rows[r + 3]], j0)
+            r += 4
+    while r < m:
+        _sweeps(Lt, X[rows[r]], starts[r])
+        r += 1
 
 
 @nb.njit(cache=True, nogil=True)
-def unit_solve_rows(Lt: np.ndarray, dofs: np.ndarray, rows: np.ndarray, m: int, Y: np.ndarray) -> None:  # pragma: no cover
+def unit_solve_rows(Lt: np.ndarray, dofs: np.ndarray, rows: np.ndarray, m: int,
+                    Y: np.ndarray) -> None:  # pragma: no cover
     """Columns dofs[r] of A^-1 into rows ``Y[rows[r]]`` (r < m), equal to m :func:`unit_solve` calls.
 
-    Narrow bands sweep four at a time (:func:`_substitute4`, about half the time per column
-    of a pair), then a pair; wide bands and diagonal factors solve each alone. Units: m/N.
+    Narrow bands sweep four at a time (:func:`_sweep_rows`, about a quarter of the time per
+    column of a solve alone); wide bands solve each alone. Units: m/N.
     """
-    if Lt.shape[1] - 1 >= NARROW_BAND or Lt.shape[1] == 1:
+    if Lt.shape[1] - 1 >= NARROW_BAND:
         for r in range(m):
             unit_solve(Lt, dofs[r], Y[rows[r]])
         return
-    j0 = Lt.shape[0]
     for r in range(m):
         y = Y[rows[r]]
         y[:] = 0.0
         y[dofs[r]] = 1.0
-    r = 0
-    while r + 4 <= m:
-        j0 = min(min(dofs[r], dofs[r + 1]), min(dofs[r + 2], dofs[r + 3]))
-        _substitute4(Lt, Y[rows[r]], Y[rows[r + 1]], Y[rows[r + 2]], Y[rows[r + 3]], j0)
-        r += 4
-    if r + 2 <= m:
-        _substitute(Lt, Y[rows[r]], Y[rows[r + 1]], min(dofs[r], dofs[r + 1]), True)
-        r += 2
-    if r < m:
-        _sweeps(Lt, Y[rows[r]], dofs[r])
+    _sweep_rows(Lt, Y, rows, m, dofs)
 
 
 SOLVE_BLOCK = 32
@@ -365,7 +330,7 @@ def cho_solve_many(Lt: np.ndarray, X: np.ndarray, m: int, j0: int) -> None:  # p
     C-contiguous with rows of length n (its Fortran view is n x rows, leading dimension n);
     ``X[:m, :j0]`` must be zero (the forward sweep starts at the block holding row j0: unit
     right-hand sides e_i with i >= j0). Half bandwidths below :data:`NARROW_BAND` use the
-    compiled sweeps, four rows at a time (:func:`_substitute4`), bitwise equal to one by one.
+    compiled sweeps, four rows at a time (:func:`_sweep_rows`), bitwise equal to one by one.
     Golub & Van Loan, Matrix Computations (4th ed.), 3.1.4 (block
     triangular substitution) and 4.3 (banded Cholesky). Units: those of A^-1 b (m for
     loads b in N; m/N for the influence columns A^-1 e_i of :func:`unit_solve_many`).
@@ -375,17 +340,7 @@ def cho_solve_many(Lt: np.ndarray, X: np.ndarray, m: int, j0: int) -> None:  # p
     if m <= 0 or n == 0:
         return
     if b < NARROW_BAND:
-        r = 0
-        if b > 0:  # four chains at a time, then a pair (diagonal factors: each row alone)
-            while r + 4 <= m:
-                _substitute4(Lt, X[r], X[r + 1], X[r + 2], X[r + 3], j0)
-                r += 4
-            if r + 2 <= m:
-                _substitute(Lt, X[r], X[r + 1], j0, True)
-                r += 2
-        while r < m:
-            _sweeps(Lt, X[r], j0)
-            r += 1
+        _sweep_rows(Lt, X, np.arange(m), m, np.full(m, j0))
         return
     bs = min(SOLVE_BLOCK, b)
     Lf = Lt.reshape(-1)

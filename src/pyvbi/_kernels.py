@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from ._banded import SymCSR, cho_solve, sym_csr_sub_parts, unit_solve, unit_solve_many, unit_solve_rows
+from ._banded import SymCSR, cho_solve, sym_csr_sub_parts, unit_solve_many, unit_solve_rows
 from ._contact import (
     dot_row,
     dot_row_at,
