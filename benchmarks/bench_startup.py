@@ -166,18 +166,28 @@ def _floor_loop(Lb, Mb, Cb, idx, n0, mv, kv, g, dt, q, v, a):  # pragma: no cove
         f = kv * (u - z)  # compressive wheel force, N
         for j in range(idx.shape[1]):
             rhs[idx[k, j]] -= f * n0[k, j]
-        # the sweeps as fast as they go: the nearest term last and reciprocal diagonals, so
-        # that one multiply-add and one multiply per row lie on the chain of dependencies
+        # the sweeps as fast as they go: reciprocal diagonals and the nearest term last, from
+        # a register, so that one multiply-add and one multiply per row lie on the chain of
+        # dependencies (as pyvbi._banded._substitute)
+        prev = 0.0
         for i in range(n):  # forward sweep L y = rhs
             s = rhs[i]
-            for d in range(min(p, i), 0, -1):
+            m = min(p, i)
+            for d in range(m, 1, -1):
                 s -= Lb[d, i - d] * rhs[i - d]
-            rhs[i] = s * (1.0 / Lb[0, i])
+            if m >= 1:
+                s -= Lb[1, i - 1] * prev
+            prev = s * (1.0 / Lb[0, i])
+            rhs[i] = prev
         for i in range(n - 1, -1, -1):  # back sweep L^T q = y
             s = rhs[i]
-            for d in range(min(p, n - 1 - i), 0, -1):
+            m = min(p, n - 1 - i)
+            for d in range(m, 1, -1):
                 s -= Lb[d, i] * rhs[i + d]
-            rhs[i] = s * (1.0 / Lb[0, i])
+            if m >= 1:
+                s -= Lb[1, i] * prev
+            prev = s * (1.0 / Lb[0, i])
+            rhs[i] = prev
         for i in range(n):
             an = a0 * (rhs[i] - q[i]) - a1 * v[i] - a[i]
             v[i] = v[i] + 0.5 * dt * (a[i] + an)

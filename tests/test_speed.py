@@ -187,7 +187,7 @@ def test_symmetric_csr_product_matches_scipy():
         x = np.random.default_rng(2).standard_normal(A.shape[0])
         out = np.ones(A.shape[0])
         S = sym_csr(A)
-        assert S.band.shape[0] == rows
+        assert (S.band is None) if rows == 0 else S.band.shape[0] == rows
         sym_csr_sub_parts(S.diag, S.indptr, S.indices, S.data, S.band, x, out)
         ref = 1.0 - A @ x
         assert np.abs(out - ref).max() <= 1e-14 * max(np.abs(A @ x).max(), 1.0)

@@ -67,15 +67,17 @@ class SymCSR(NamedTuple):
     Its strict upper triangle in CSR plus its diagonal; for half bandwidths from 1 to below
     :data:`NARROW_BAND` (beams) also its upper diagonals ``band[d, i] = A[i, i + d]``, shape
     (bw + 1, n), through which the product then runs (contiguous, no index reads), else
-    ``band`` has no rows. A matrix with no non-zero entry (an undamped bridge's C) has an
-    empty ``diag`` and no rows, so its product does nothing.
+    ``band`` is None: the compiled loops are then specialised without the banded product
+    (its code alone, unused, cost the 30-mode deck's monolithic step 8 %). A matrix with no
+    non-zero entry (an undamped bridge's C) has an empty ``diag`` and no rows, so its product
+    does nothing.
     """
 
     indptr: np.ndarray
     indices: np.ndarray
     data: np.ndarray
     diag: np.ndarray
-    band: np.ndarray
+    band: np.ndarray | None
 
 
 def sym_csr(A: sp.spmatrix) -> SymCSR:
@@ -87,9 +89,9 @@ def sym_csr(A: sp.spmatrix) -> SymCSR:
     U.sort_indices()
     diag = np.ascontiguousarray(A.diagonal())
     if U.nnz == 0 and not diag.any():
-        return SymCSR(np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0), np.zeros((0, n)))
+        return SymCSR(np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0), None)
     bw = bandwidth(U)
-    band = np.zeros((0, n))
+    band = None
     if 1 <= bw < NARROW_BAND:
         band = np.zeros((bw + 1, n))
         band[0] = diag
@@ -411,7 +413,7 @@ def sym_csr_sub_parts(diag, indptr, indices, data, band, x, out) -> None:  # pra
     before their steps.
     """
     n = diag.shape[0]
-    if band.shape[0] > 0:
+    if band is not None:
         for i in range(n):
             out[i] -= band[0, i] * x[i]
         for d in range(1, band.shape[0]):
