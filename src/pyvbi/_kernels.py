@@ -279,6 +279,22 @@ def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: n
     sweep, :func:`pyvbi._banded.unit_solve_rows`; each column is bitwise the same as alone).
     """
     width = idx.shape[2]
+    if Y.shape[0] < width:
+        return False
+    for j in range(width):
+        if N0[kp, w, j] != 0.0 and slot[idx[kp, w, j]] < 0:
+            return _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w)
+    for j in range(width):  # all held: the common case, kept small so that it is inlined
+        if N0[kp, w, j] != 0.0:
+            s = slot[idx[kp, w, j]]
+            used[s] = max(used[s], k)
+    return True
+
+
+@nb.njit(cache=True, nogil=True)
+def _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: no cover
+    """:func:`_cache_wheel` when a column under wheel w is missing at step k (row kp)."""
+    width = idx.shape[2]
     nt = idx.shape[0]
     cap = Y.shape[0]
     if cap < width:
@@ -287,27 +303,20 @@ def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: n
     for j in range(width):
         if N0[kp, w, j] != 0.0 and slot[idx[kp, w, j]] < 0:
             missing += 1
-    if missing > 0:
-        # a column stays in use while the wheel is on either element sharing its node: about
-        # twice the steps in this element, so caching pays when 2 x stay >= missing
-        stay = 1
-        while 2 * stay < missing and kp + stay < nt and _same_element(idx, kp, kp + stay, w):
-            stay += 1
-        if 2 * stay < missing:
-            return False
-        free = cap - filled[0]
-        if free < missing:
-            for s in range(filled[0]):
-                if used[s] < k:
-                    free += 1
-        if free < missing:
-            return False
-    if missing == 0:
-        for j in range(width):
-            if N0[kp, w, j] != 0.0:
-                s = slot[idx[kp, w, j]]
-                used[s] = max(used[s], k)
-        return True
+    # a column stays in use while the wheel is on either element sharing its node: about
+    # twice the steps in this element, so caching pays when 2 x stay >= missing
+    stay = 1
+    while 2 * stay < missing and kp + stay < nt and _same_element(idx, kp, kp + stay, w):
+        stay += 1
+    if 2 * stay < missing:
+        return False
+    free = cap - filled[0]
+    if free < missing:
+        for s in range(filled[0]):
+            if used[s] < k:
+                free += 1
+    if free < missing:
+        return False
     want = np.empty(2 * width, np.int64)  # the DOFs whose columns are solved now
     rows = np.empty(2 * width, np.int64)  # and their rows of Y
     m = 0
