@@ -289,6 +289,8 @@ def wheel_velocities(crossings: Sequence[Crossing], t: np.ndarray) -> tuple[np.n
 
 def _block_diag(mats, rows, cols) -> np.ndarray:
     """Block-diagonal matrix of ``mats`` (block i of shape rows[i] x cols[i], empty blocks allowed)."""
+    if len(mats) == 1:  # one vehicle: its own block (a copy), the common case
+        return np.array(mats[0], float).reshape(rows[0], cols[0])
     out = np.zeros((sum(rows), sum(cols)))
     i = j = 0
     for m, r, c in zip(mats, rows, cols, strict=True):
@@ -343,6 +345,8 @@ class Fleet:
         n_v = [v.n_v for v in vs]
 
         def cat(attr):
+            if len(vs) == 1:
+                return np.array(getattr(vs[0], attr), float).reshape(-1)
             return np.concatenate([np.asarray(getattr(v, attr), float) for v in vs])
 
         def blocks(attr, rows):
