@@ -141,6 +141,14 @@ def _substitute(Lt, x, j0):  # pragma: no cover
 
 
 @nb.njit(cache=True, nogil=True)
+def _close4(c, near, r, s0, s1, s2, s3, p0, p1, p2, p3):  # pragma: no cover
+    """End of a row of :func:`_substitute4`: minus the nearest term c p (if ``near``), times 1 / L_jj."""
+    if near:
+        return (s0 - c * p0) * r, (s1 - c * p1) * r, (s2 - c * p2) * r, (s3 - c * p3) * r
+    return s0 * r, s1 * r, s2 * r, s3 * r
+
+
+@nb.njit(cache=True, nogil=True)
 def _substitute4(Lt, x0, x1, x2, x3, j0):  # pragma: no cover
     """:func:`_substitute` on x0 .. x3 together: four independent chains.
 
@@ -162,13 +170,7 @@ def _substitute4(Lt, x0, x1, x2, x3, j0):  # pragma: no cover
             s1 -= c * x1[j - d]
             s2 -= c * x2[j - d]
             s3 -= c * x3[j - d]
-        if m >= 1:
-            c = Lt[j - 1, 1]
-            s0 -= c * p0
-            s1 -= c * p1
-            s2 -= c * p2
-            s3 -= c * p3
-        p0, p1, p2, p3 = s0 * r, s1 * r, s2 * r, s3 * r
+        p0, p1, p2, p3 = _close4(Lt[j - 1, 1] if m >= 1 else 0.0, m >= 1, r, s0, s1, s2, s3, p0, p1, p2, p3)
         x0[j], x1[j], x2[j], x3[j] = p0, p1, p2, p3
     for j in range(n - 1, -1, -1):
         r = 1.0 / Lt[j, 0]
@@ -180,13 +182,7 @@ def _substitute4(Lt, x0, x1, x2, x3, j0):  # pragma: no cover
             s1 -= c * x1[j + d]
             s2 -= c * x2[j + d]
             s3 -= c * x3[j + d]
-        if m >= 1:
-            c = Lt[j, 1]
-            s0 -= c * p0
-            s1 -= c * p1
-            s2 -= c * p2
-            s3 -= c * p3
-        p0, p1, p2, p3 = s0 * r, s1 * r, s2 * r, s3 * r
+        p0, p1, p2, p3 = _close4(Lt[j, 1] if m >= 1 else 0.0, m >= 1, r, s0, s1, s2, s3, p0, p1, p2, p3)
         x0[j], x1[j], x2[j], x3[j] = p0, p1, p2, p3
 
 
