@@ -135,6 +135,34 @@ def run_phases(out: Path, warm: bool = True, repeats: int = REPEATS) -> list[flo
 
 # ---------------------------------------------------------------- the numba whole-loop floor
 @nb.njit(cache=True)
+def _floor_sweeps(Lb, rhs):  # pragma: no cover
+    """L L^T q = rhs in place, as fast as the sweeps go: reciprocal diagonals and the nearest
+    term last, from a register, so that one multiply-add and one multiply per row lie on the
+    chain of dependencies (as pyvbi._banded._substitute)."""
+    n = rhs.shape[0]
+    p = Lb.shape[0] - 1
+    prev = 0.0
+    for i in range(n):  # forward sweep L y = rhs
+        s = rhs[i]
+        m = min(p, i)
+        for d in range(m, 1, -1):
+            s -= Lb[d, i - d] * rhs[i - d]
+        if m >= 1:
+            s -= Lb[1, i - 1] * prev
+        prev = s * (1.0 / Lb[0, i])
+        rhs[i] = prev
+    for i in range(n - 1, -1, -1):  # back sweep L^T q = y
+        s = rhs[i]
+        m = min(p, n - 1 - i)
+        for d in range(m, 1, -1):
+            s -= Lb[d, i] * rhs[i + d]
+        if m >= 1:
+            s -= Lb[1, i] * prev
+        prev = s * (1.0 / Lb[0, i])
+        rhs[i] = prev
+
+
+@nb.njit(cache=True)
 def _floor_loop(Lb, Mb, Cb, idx, n0, mv, kv, g, dt, q, v, a):  # pragma: no cover
     """Trapezoidal Newmark of the bridge (lower banded storage, ``Lb[d, i]`` = entry (i + d, i),
     half bandwidth p) under the wheel force of an oscillator driven by the deck deflection
@@ -166,28 +194,7 @@ def _floor_loop(Lb, Mb, Cb, idx, n0, mv, kv, g, dt, q, v, a):  # pragma: no cove
         f = kv * (u - z)  # compressive wheel force, N
         for j in range(idx.shape[1]):
             rhs[idx[k, j]] -= f * n0[k, j]
-        # the sweeps as fast as they go: reciprocal diagonals and the nearest term last, from
-        # a register, so that one multiply-add and one multiply per row lie on the chain of
-        # dependencies (as pyvbi._banded._substitute)
-        prev = 0.0
-        for i in range(n):  # forward sweep L y = rhs
-            s = rhs[i]
-            m = min(p, i)
-            for d in range(m, 1, -1):
-                s -= Lb[d, i - d] * rhs[i - d]
-            if m >= 1:
-                s -= Lb[1, i - 1] * prev
-            prev = s * (1.0 / Lb[0, i])
-            rhs[i] = prev
-        for i in range(n - 1, -1, -1):  # back sweep L^T q = y
-            s = rhs[i]
-            m = min(p, n - 1 - i)
-            for d in range(m, 1, -1):
-                s -= Lb[d, i] * rhs[i + d]
-            if m >= 1:
-                s -= Lb[1, i] * prev
-            prev = s * (1.0 / Lb[0, i])
-            rhs[i] = prev
+        _floor_sweeps(Lb, rhs)
         for i in range(n):
             an = a0 * (rhs[i] - q[i]) - a1 * v[i] - a[i]
             v[i] = v[i] + 0.5 * dt * (a[i] + an)
