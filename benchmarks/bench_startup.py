@@ -58,7 +58,7 @@ m = pyvbi.load_model(sys.argv[1])
 t2 = time.perf_counter()
 if sys.argv[3] == "warm":
     from pyvbi.solvers import warm_up
-    warm_up(m.analysis.method)
+    warm_up(m)
 t3 = time.perf_counter()
 res = pyvbi.solve(m)
 t4 = time.perf_counter()

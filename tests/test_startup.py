@@ -53,3 +53,43 @@ def test_save_does_not_need_xarray(tmp_path):
             f"pyvbi.solve(m).save({str(out)!r})")
     mods = imported_after(code)
     assert "xarray" not in mods and "pandas" not in mods and out.is_file()
+
+
+WARM = """
+import json, warnings
+import numba
+import pyvbi
+from pyvbi import _banded, _contact, _kernels, checks
+from pyvbi.bridge import Beam2D, PlateDeck
+from pyvbi.solvers import warm_up
+from pyvbi.vehicle import Crossing, sprung_mass
+
+def loaded():
+    return sum(len(f.overloads) for mod in (_banded, _contact, _kernels, checks) for f in vars(mod).values()
+               if isinstance(f, numba.core.registry.CPUDispatcher))
+
+bridge = {bridge}
+model = pyvbi.Model(bridge, (Crossing(sprung_mass(4e4, 1.8e7), 25.0, start=0.0),),
+                    analysis=pyvbi.Analysis(dt=2e-3, method={method!r}))
+warm_up(model)
+before = loaded()
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    pyvbi.solve(model)
+print(json.dumps([before, loaded()]))
+"""
+
+
+@pytest.mark.parametrize(("bridge", "method"), [
+    ("PlateDeck(20.0, 8.0, 0.8, 3.0e10, 0.2, nx=10, ny=4, damping_ratio=0.02)", "monolithic"),
+    ("Beam2D(spans=(20.0,), EI=2e10, mass_per_length=1.2e4, elements_per_span=16, damping_ratio=0.02)", "sts"),
+])
+def test_warm_up_loads_what_the_run_needs(bridge, method):
+    """After the CLI's warm-up, the run itself loads no compiled loop (so wall_time_s is the
+    analysis): the warm-up solves the model's own first steps, whose bundles have the run's
+    types (a toy beam would load the banded-product loops, not a deck's)."""
+    r = subprocess.run([sys.executable, "-c", WARM.format(bridge=bridge, method=method)],
+                       capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert r.returncode == 0, r.stderr
+    before, after = json.loads(r.stdout.strip().splitlines()[-1])
+    assert before > 0 and after == before

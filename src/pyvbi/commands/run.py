@@ -54,7 +54,7 @@ def run(
     from ..solvers import warm_up
     if not quiet:
         _common.compile_notice()
-    warm_up(m.analysis.method)  # start-up (compiled loops), not counted in wall_time_s
+    warm_up(m)  # start-up (compiled loops), not counted in wall_time_s
     try:
         res = _solve(m, quiet)
     except NumericalError as exc:  # divergence, predicted instability: flag it in the summary

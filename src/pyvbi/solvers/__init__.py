@@ -30,26 +30,34 @@ def get_solver(method: str | Solver) -> Solver:
         ) from None
 
 
-def warm_up(method: str | Solver) -> None:
-    """Load (or compile) the compiled loops of a method on a tiny model.
+WARM_UP_STEPS = 3
+"""Steps of the model itself that :func:`warm_up` solves."""
+
+
+def warm_up(model) -> None:
+    """Load (or compile) the compiled loops that a run of ``model`` needs, before timing it.
 
     The first call of a numba loop in a process loads it from the on-disk cache (or compiles
-    it), which takes a fraction of a second; the CLI calls this before timing a run so that
-    ``wall_time_s`` measures the analysis, not the start-up.
+    it) for the types of its arguments, which takes a fraction of a second; the CLI calls this
+    first so that ``wall_time_s`` measures the analysis, not the start-up. It solves the model
+    itself cut to :data:`WARM_UP_STEPS` steps, so exactly the specialisations of this run are
+    loaded (a beam's products along the band, a deck's CSR ones: ``pyvbi._banded.SymCSR``),
+    and the bridge's matrices and factor stay in its caches for the run. Bridges whose factor
+    is not kept between solves (over ``pyvbi.prepared.CACHE_FACTOR_BYTES``) are skipped: the
+    factorisation would be done twice, and their runs are long enough for the start-up not
+    to matter. A warm-up never fails a run.
     """
     import warnings
 
-    from ..bridge import Beam2D
-    from ..model import Analysis, Model
-    from ..vehicle import Crossing, sprung_mass
-    solver = get_solver(method)
-    tiny = Model(Beam2D(spans=(10.0,), EI=1e9, mass_per_length=1e3, elements_per_span=2),
-                 (Crossing(sprung_mass(1e3, 1e6), 10.0, 0.0),),
-                 analysis=Analysis(dt=0.05, duration=0.2, max_iterations=3))
+    from ..prepared import CACHE_FACTOR_BYTES, bridge_parts
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            type(solver)().solve(tiny)
+            parts = bridge_parts(model.bridge)
+            if parts.M.shape[0] * (parts.half_band + 1) * 8 > CACHE_FACTOR_BYTES:
+                return
+            short = model.with_analysis(duration=WARM_UP_STEPS * model.analysis.dt)
+            get_solver(model.analysis.method).solve(short)
         except Exception:  # noqa: BLE001 - a warm-up never fails a run
             pass
 
