@@ -45,7 +45,8 @@ def warm_up(model) -> None:
     and the bridge's matrices and factor stay in its caches for the run. Bridges whose factor
     is not kept between solves (over ``pyvbi.prepared.CACHE_FACTOR_BYTES``) are skipped: the
     factorisation would be done twice, and their runs are long enough for the start-up not
-    to matter. A warm-up never fails a run.
+    to matter; so are runs whose structure solver is OpenSees (it would build its model
+    twice). A warm-up never fails a run.
     """
     import warnings
 
@@ -53,6 +54,8 @@ def warm_up(model) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
+            if model.analysis.structure_solver != "builtin":
+                return
             parts = bridge_parts(model.bridge)
             if parts.M.shape[0] * (parts.half_band + 1) * 8 > CACHE_FACTOR_BYTES:
                 return
