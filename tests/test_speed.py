@@ -280,6 +280,38 @@ def test_cached_columns_on_a_beam_give_the_per_wheel_solve():
     assert np.abs(direct.R).max() > 1e4
 
 
+def test_a_full_cache_never_replaces_a_column_read_at_this_step():
+    """A wheel entering an element with its missing DOFs first (travel towards -x) and a full
+    cache: the rows of the DOFs it still holds and of another wheel's DOF read at this step
+    must not be taken. Before the held rows were marked first, the DOF-by-DOF replacement took
+    the held rows, then the row just assigned, and left a DOF under the wheel without a column
+    (its slot -1) while reporting success."""
+    from pyvbi._kernels import _cache_wheel
+    n, k = 12, 10
+    L = cholesky(to_banded(spd_banded(n, 3, seed=7), 3))
+    idx = np.array([[[2, 3, 4, 5]], [[2, 3, 4, 5]]], dtype=np.int64)
+    N0 = np.full((2, 1, 4), 0.25)
+    held = np.array([9, 8, 4, 5], dtype=np.int64)  # 8: another wheel's, read at step k
+    Y = np.zeros((4, n))
+    slot = np.full(n, -1, np.int64)
+    for r, i in enumerate(held):
+        unit_solve(L, int(i), Y[r])
+        slot[i] = r
+    dof, used, filled = held.copy(), np.array([3, k, 2, 6], dtype=np.int64), np.array([4], dtype=np.int64)
+    served = _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, 0, k, 0)
+    for i in range(n):  # every held column is the column of its DOF
+        if slot[i] >= 0:
+            assert dof[slot[i]] == i
+            ref = np.empty(n)
+            unit_solve(L, i, ref)
+            np.testing.assert_array_equal(Y[slot[i]], ref)
+    assert slot[8] >= 0 and used[slot[8]] >= k  # the other wheel's column survives
+    if served:
+        assert all(slot[i] >= 0 for i in (2, 3, 4, 5))
+    else:  # not enough rows free of this step's reads: the wheel gets its own solve
+        assert slot[4] >= 0 and slot[5] >= 0 and min(used[slot[4]], used[slot[5]]) >= k
+
+
 @pytest.mark.parametrize(("n", "bw"), [(9, 0), (40, 3), (101, 7), (300, 16)])
 def test_unit_solve_rows_equals_single_solves_bitwise(n, bw):
     """unit_solve_rows (four per sweep, then a pair, then one; wide bands and diagonals alone)

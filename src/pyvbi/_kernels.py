@@ -299,10 +299,16 @@ def _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma:
     cap = Y.shape[0]
     if cap < width:
         return False
+    # the held columns under the wheel are read at this step: marked first, so that neither
+    # the count of replaceable rows nor a replacement below takes their rows
     missing = 0
     for j in range(width):
-        if N0[kp, w, j] != 0.0 and slot[idx[kp, w, j]] < 0:
-            missing += 1
+        if N0[kp, w, j] != 0.0:
+            s = slot[idx[kp, w, j]]
+            if s >= 0:
+                used[s] = max(used[s], k)
+            else:
+                missing += 1
     # a column stays in use while the wheel is on either element sharing its node: about
     # twice the steps in this element, so caching pays when 2 x stay >= missing
     stay = 1
