@@ -185,12 +185,21 @@ def _dense_solve(A, b):  # pragma: no cover
 
 
 @nb.njit(cache=True, nogil=True)
-def _dot_in(idx, val, k, w, X, r):  # pragma: no cover
-    """sum_j val[k, w, j] X[r, idx[k, w, j]]: :func:`pyvbi._contact.dot_row` on row r of X, no views."""
-    s = 0.0
+def _dots_in(idx, N0, N1, N2, k, w, X, r):  # pragma: no cover
+    """sum_j N^(m)[k, w, j] X[r, idx[k, w, j]] for m = 0, 1, 2, in one pass over row r of X.
+
+    :func:`pyvbi._contact.dot_row` of the three contact rows of wheel w, no views; each sum
+    in the order of dot_row, so bitwise the same.
+    """
+    t0 = 0.0
+    t1 = 0.0
+    t2 = 0.0
     for j in range(idx.shape[2]):
-        s += val[k, w, j] * X[r, idx[k, w, j]]
-    return s
+        x = X[r, idx[k, w, j]]
+        t0 += N0[k, w, j] * x
+        t1 += N1[k, w, j] * x
+        t2 += N2[k, w, j] * x
+    return t0, t1, t2
 
 
 @nb.njit(cache=True, nogil=True)
@@ -482,30 +491,6 @@ def _prefetch(L, path, cache, kp, k):  # pragma: no cover
 
 
 @nb.njit(cache=True, nogil=True)
-def _influence_rows(idx, N0, N1, N2, Y, slot, Z, mode, k, w, u, W):  # pragma: no cover
-    """W[r, w, u] = N^(r)_w A^-1 N0_u^T (r = 0, 1, 2) from wheel u's direct column or its cached columns."""
-    if mode[u] == 1:
-        W[0, w, u] = _dot_in(idx, N0, k, w, Z, u)
-        W[1, w, u] = _dot_in(idx, N1, k, w, Z, u)
-        W[2, w, u] = _dot_in(idx, N2, k, w, Z, u)
-        return
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    if mode[u] == 2:
-        for j in range(idx.shape[2]):
-            c = N0[k, u, j]
-            if c != 0.0:
-                r = slot[idx[k, u, j]]
-                s0 += c * _dot_in(idx, N0, k, w, Y, r)
-                s1 += c * _dot_in(idx, N1, k, w, Y, r)
-                s2 += c * _dot_in(idx, N2, k, w, Y, r)
-    W[0, w, u] = s0
-    W[1, w, u] = s1
-    W[2, w, u] = s2
-
-
-@nb.njit(cache=True, nogil=True)
 def _apply_influence(z, R, mode, idx, N0, Y, slot, Z, kp, q, crow, ccoef):  # pragma: no cover
     """Bridge displacements of a monolithic step, q = z - sum_w R_w A^-1 N_w^T (m).
 
@@ -639,8 +624,25 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
             S[0, w] = dot_row_at(idx, N0, kp, w, z)
             S[1, w] = dot_row_at(idx, N1, kp, w, z)
             S[2, w] = dot_row_at(idx, N2, kp, w, z)
+            # W[r, w, u] = N^(r)_w A^-1 N0_u^T (r = 0, 1, 2), in the loop body (as a function
+            # call it cost the paper case 0.09 us of its 1.45 us per step)
             for u in range(nw):
-                _influence_rows(idx, N0, N1, N2, Y, slot, Z, mode, kp, w, u, W)
+                s0 = 0.0
+                s1 = 0.0
+                s2 = 0.0
+                if mode[u] == 2:  # from the cached columns of the DOFs under wheel u
+                    for j in range(idx.shape[2]):
+                        c = N0[kp, u, j]
+                        if c != 0.0:
+                            t0, t1, t2 = _dots_in(idx, N0, N1, N2, kp, w, Y, slot[idx[kp, u, j]])
+                            s0 += c * t0
+                            s1 += c * t1
+                            s2 += c * t2
+                elif mode[u] == 1:  # from its own column A^-1 N0_u^T
+                    s0, s1, s2 = _dots_in(idx, N0, N1, N2, kp, w, Z, u)
+                W[0, w, u] = s0
+                W[1, w, u] = s1
+                W[2, w, u] = s2
         # small coupled system in (R, qv): eq. (6c) rows, then the vehicle rows (6a)-(6b)
         for w in range(nw):
             d1, d2, d3 = law_newmark(law, kp, w, a0, a1)
