@@ -306,8 +306,6 @@ def _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma:
     width = idx.shape[2]
     nt = idx.shape[0]
     cap = Y.shape[0]
-    if cap < width:
-        return False
     # the held columns under the wheel are read at this step: marked first, so that neither
     # the count of replaceable rows nor a replacement below takes their rows
     missing = 0
@@ -325,27 +323,20 @@ def _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma:
         stay += 1
     if 2 * stay < missing:
         return False
-    free = cap - filled[0]
-    if free < missing:
-        for s in range(filled[0]):
-            if used[s] < k:
-                free += 1
-    if free < missing:
+    if cap - filled[0] < missing and _free_rows(used, filled, k) < missing:
         return False
     want = np.empty(2 * width, np.int64)  # the DOFs whose columns are solved now
     rows = np.empty(2 * width, np.int64)  # and their rows of Y
     m = 0
     for j in range(width):
         i = idx[kp, w, j]
-        if N0[kp, w, j] == 0.0:
+        if N0[kp, w, j] == 0.0 or slot[i] >= 0:  # held: marked above
             continue
-        s = slot[i]
-        if s < 0:
-            s = _take_row(Y.shape[0], slot, dof, used, filled, i)  # the check above left enough rows
-            want[m] = i
-            rows[m] = s
-            m += 1
-        used[s] = max(used[s], k)
+        s = _take_row(slot, dof, used, filled, i)  # the check above left enough rows
+        used[s] = k
+        want[m] = i
+        rows[m] = s
+        m += 1
     # the missing columns of the element the wheel enters next as well, so that up to four
     # are solved by one sweep (pyvbi._banded.unit_solve_rows), in rows nobody reads from step k
     kk = kp + 1
@@ -354,11 +345,11 @@ def _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma:
     if kk < nt:
         for j in range(width):
             i = idx[kk, w, j]
-            if m == 4 or N0[kk, w, j] == 0.0 or slot[i] >= 0:
-                continue
-            if filled[0] >= cap and _least_used(used) >= k:
+            if m >= 4 or (filled[0] >= cap and used[_lru(used)] >= k):  # a sweep's four, or no row free
                 break
-            s = _take_row(cap, slot, dof, used, filled, i)
+            if N0[kk, w, j] == 0.0 or slot[i] >= 0:
+                continue
+            s = _take_row(slot, dof, used, filled, i)
             used[s] = k + kk - kp
             want[m] = i
             rows[m] = s
@@ -368,25 +359,36 @@ def _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma:
 
 
 @nb.njit(cache=True, nogil=True)
-def _least_used(used):  # pragma: no cover
-    """Smallest ``used`` of the cache rows (the step after which the least recently used row is free)."""
-    u = used[0]
+def _lru(used):  # pragma: no cover
+    """The row of the :class:`InfluenceCache` used least recently (the first of equals)."""
+    s = 0
     for t in range(1, used.shape[0]):
-        u = min(u, used[t])
-    return u
+        if used[t] < used[s]:
+            s = t
+    return s
 
 
 @nb.njit(cache=True, nogil=True)
-def _take_row(cap, slot, dof, used, filled, i):  # pragma: no cover
+def _free_rows(used, filled, k):  # pragma: no cover
+    """Rows of the :class:`InfluenceCache` that a column may take at step k.
+
+    The unused ones and those nobody reads from step k on (``used`` < k).
+    """
+    free = used.shape[0] - filled[0]
+    for s in range(filled[0]):
+        if used[s] < k:
+            free += 1
+    return free
+
+
+@nb.njit(cache=True, nogil=True)
+def _take_row(slot, dof, used, filled, i):  # pragma: no cover
     """A row of the :class:`InfluenceCache` for DOF i: the next unused one, else the least recently used."""
-    if filled[0] < cap:
+    if filled[0] < used.shape[0]:
         s = filled[0]
         filled[0] += 1
     else:
-        s = 0
-        for t in range(1, cap):
-            if used[t] < used[s]:
-                s = t
+        s = _lru(used)
     if dof[s] >= 0:
         slot[dof[s]] = -1
     dof[s] = i
@@ -457,34 +459,17 @@ def _prefetch(L, path, cache, kp, k):  # pragma: no cover
     for replacement cannot hold the columns missing at step k (the wheels then fall back on
     :func:`_cache_wheel`).
     """
-    cap = cache.Y.shape[0]
     while True:
         count, now, whole = _gather(path, cache, kp, k)
         if count == 0:
             return True
-        free = cap - cache.filled[0]
-        for s in range(cache.filled[0]):
-            if cache.used[s] < k:
-                free += 1
-        m = min(count, free)
+        m = min(count, _free_rows(cache.used, cache.filled, k))
         if m < now:
             return False
         unit_solve_many(L, cache.want[0], m, cache.X)
         for r in range(m):
-            if cache.filled[0] < cap:
-                s = cache.filled[0]
-                cache.filled[0] += 1
-            else:
-                s = 0
-                for t in range(1, cap):
-                    if cache.used[t] < cache.used[s]:
-                        s = t
-            if cache.dof[s] >= 0:
-                cache.slot[cache.dof[s]] = -1
+            s = _take_row(cache.slot, cache.dof, cache.used, cache.filled, cache.want[0, r])
             cache.Y[s, :] = cache.X[r]
-            i = cache.want[0, r]
-            cache.dof[s] = i
-            cache.slot[i] = s
             cache.used[s] = cache.want[1, r]
         if whole:
             return True

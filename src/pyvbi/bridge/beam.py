@@ -83,16 +83,10 @@ def hermite(xi: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
     """
     xi = np.asarray(xi, float)
     h = np.broadcast_to(np.asarray(h, float), xi.shape)
-    rows = _hermite_rows(xi.ravel(), h.ravel())
+    rows = np.empty((3, 4, xi.size))  # (N, N', N'') x (4 functions) x points
+    _hermite_into(np.ascontiguousarray(xi).reshape(-1), np.ascontiguousarray(h).reshape(-1), rows)
     out = np.ascontiguousarray(rows.transpose(0, 2, 1)).reshape((3,) + xi.shape + (4,))
     return out[0], out[1], out[2]
-
-
-def _hermite_rows(xi: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """:func:`hermite` of flat xi and h, laid out as (N, N', N'') x (4 functions) x points."""
-    out = np.empty((3, 4, xi.size))
-    _hermite_into(np.ascontiguousarray(xi, dtype=float), np.ascontiguousarray(h, dtype=float), out)
-    return out
 
 
 @nb.njit(cache=True, nogil=True)
