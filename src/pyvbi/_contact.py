@@ -132,6 +132,22 @@ def dot_row_at(idx, val, k, w, x):  # pragma: no cover
 
 
 @nb.njit(cache=True, nogil=True)
+def quasi_static_history(idx, val, phi, W, k0, out):  # pragma: no cover
+    """out[k0 + k, o] = -sum_w W[w] N_w(t_k) phi[o]: loads passing quasi-statically.
+
+    W (N, compressive) are the loads, ``phi`` (shape (n_out, n_dof), e.g. K^-1 O^T) the rows
+    they are seen through, and ``idx``, ``val`` the contact rows N of the steps, shape
+    (nt, n_w, width).
+    """
+    for k in range(idx.shape[0]):
+        for o in range(phi.shape[0]):
+            s = 0.0
+            for w in range(idx.shape[1]):
+                s += W[w] * dot_row_at(idx, val, k, w, phi[o])
+            out[k0 + k, o] = -s
+
+
+@nb.njit(cache=True, nogil=True)
 def dot(val, x):  # pragma: no cover
     """sum_j val[j] x[j]: a contact row applied to the DOF values it samples."""
     s = 0.0

@@ -9,7 +9,6 @@ Each check that finds trouble records a one-line warning that says what to chang
 
 from __future__ import annotations
 
-import functools
 from typing import TYPE_CHECKING
 
 import numba as nb
@@ -427,31 +426,6 @@ def _unwrap_roads(road) -> list:
     return out
 
 
-def _vehicle_damping_ratios(v) -> np.ndarray:
-    """Modal damping ratios zeta_i = phi_i^T C phi_i / (2 omega_i), contacts fixed.
-
-    phi are the mass-normalised modes; this is the diagonal of the modal damping matrix.
-    """
-    if v.n_v == 0:
-        return np.zeros(0)
-    k, m, c = (np.ascontiguousarray(a, float) for a in (v.k_vv, v.M, v.c_vv))
-    return _damping_ratios(k.tobytes(), m.tobytes(), c.tobytes(), k.shape[0])
-
-
-@functools.lru_cache(maxsize=256)
-def _damping_ratios(k: bytes, m: bytes, c: bytes, n: int) -> np.ndarray:
-    """:func:`_vehicle_damping_ratios` remembered by the matrices' content (read-only)."""
-    from .vehicle.model import generalized_eigh
-    K, M, C = (np.frombuffer(b).reshape(n, n) for b in (k, m, c))
-    w2, phi = generalized_eigh(K, M, vectors=True)
-    w = np.sqrt(np.maximum(w2, 0.0))
-    cc = np.einsum("ji,jk,ki->i", phi, C, phi)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out = np.where(w > 0, cc / (2 * w), 0.0)
-    out.flags.writeable = False
-    return out
-
-
 def _bridge_plausibility(model: Model) -> list[str]:
     lo, hi = PLAUSIBLE["mass_per_length"]
     b = _base(model.bridge)
@@ -504,7 +478,7 @@ def _vehicle_plausibility(model: Model) -> list[str]:
         if m > 0 and not (lo <= m <= hi):
             msgs.append(f"vehicle {i} has a total mass of {m:.4g} kg, outside {lo:g}-{hi:g} kg: check the units "
                         "(kg, not t).")
-        z = _vehicle_damping_ratios(c.vehicle)
+        z = c.vehicle.damping_ratios()
         if z.size and z.max() > PLAUSIBLE["damping_ratio"] * 5:
             msgs.append(f"vehicle {i} has a modal damping ratio of {z.max():.3g} (contacts fixed), above "
                         f"{PLAUSIBLE['damping_ratio'] * 5:g}: check the damping units (N s/m).")

@@ -405,24 +405,39 @@ class Prepared:
     def chunk(self, k0: int, k1: int) -> tuple[ContactPath, PathArrays, ContactLaw]:
         """The contact path, its compiled-loop bundle and the law of eq. (6c) for steps k0..k1-1.
 
-        Row i of the arrays is step k0 + i. Built from the model for these steps only (the
-        same elementwise functions of t as the whole path). The last range built is kept and
-        a range inside it is served as views of it; step 0 is built with the first
-        ``PATH_CHUNK + 1`` steps (the head of the run and the first chunk of a per-step
-        solver in one evaluation) and kept for the whole run (views of that first chunk).
+        Row i of the arrays is step k0 + i: views of :meth:`span`'s kept range (the range
+        itself when it is exactly k0..k1-1).
         """
         if (k0, k1) == (0, 1) and self._head is not None:
             return self._head
+        c, base = self.span(k0, k1)
+        return _slice_chunk(c, k0 - base, k1 - base)
+
+    def span(self, k0: int, k1: int) -> tuple[tuple[ContactPath, PathArrays, ContactLaw], int]:
+        """The kept path range holding steps k0..k1-1, and its first step ``base``.
+
+        Row i of its arrays is step base + i (the compiled loops take ``base`` and index in
+        place: no views). Built from the model for these steps only (the same elementwise functions of t as the
+        whole path). The last range built is kept; a range starting at step 0 is built with the
+        first ``PATH_CHUNK + 1`` steps (the head of the run and the first chunk of a per-step
+        solver in one evaluation). Before that range is released, step 0's views are kept for
+        the whole run (they keep at most that first range alive).
+        """
         w = self._window
         if w is None or not (w[0] <= k0 and k1 <= w[1]):
+            if w is not None and w[0] == 0 and self._head is None:
+                self._head = _slice_chunk(w[2:], 0, 1)
             w = self._window = None  # both names released before the next is built: one window alive
-            b1 = min(self.t.size, PATH_CHUNK + 1) if (k0, k1) == (0, 1) else k1
+            b1 = min(self.t.size, max(k1, PATH_CHUNK + 1)) if k0 == 0 else k1
             w = self._window = (k0, b1, *self._build_chunk(k0, b1))
-        if k0 == 0 and self._head is None:  # views: they keep at most this first chunk alive
-            self._head = _slice_chunk(w[2:], 0, 1)
-        if (k0, k1) == (0, 1):
-            return self._head
-        return _slice_chunk(w[2:], k0 - w[0], k1 - w[0])
+        return w[2:], w[0]
+
+    def at(self, k: int) -> tuple[PathArrays, ContactLaw, int]:
+        """The compiled-loop bundle and law holding step k, and step k's row in them."""
+        if k == 0 and self._head is not None:
+            return self._head[1], self._head[2], 0
+        (_, pa, law), base = self.span(k, k + 1)
+        return pa, law, k - base
 
     def _build_chunk(self, k0: int, k1: int) -> tuple[ContactPath, PathArrays, ContactLaw]:
         a = self.model.analysis
@@ -559,7 +574,7 @@ def prepare(model: Model, t: np.ndarray | None = None) -> Prepared:
     out_x = model.output_abscissae()
     p = Prepared(model, fleet, t, q0, q_init, load, fleet.weight_vector(a.gravity), None, out_x,
                  bridge.contact_rows(out_x), fleet.static_wheel_loads(a.gravity), (M, C, K), parts)
-    head = p.chunk(0, 1)[0]  # with the first PATH_CHUNK steps of the path
+    head = p.span(0, 1)[0][0]  # with the first PATH_CHUNK steps of the path
     ground0 = head.r[0] + (head.rows.n0[0] * q_init[head.rows.idx[0]]).sum(-1)
     p.qv_init = fleet.static_state(a.gravity, ground0)
     return p
@@ -579,11 +594,11 @@ def contact_state(p: Prepared, k: int, q, v, a, qv, vv) -> tuple[np.ndarray, ...
     u, udot, R : ndarray, shape (n_w,)
         m, m/s, N (compressive).
     """
-    _, pa, law = p.chunk(k, k + 1)
+    pa, law, i = p.at(k)
     nw = p.fleet.n_w
     u, ud, R = np.empty(nw), np.empty(nw), np.empty(nw)
     c = np.ascontiguousarray
-    contact_state_at(pa, law, 0, c(q, float), c(v, float), c(a, float), c(qv, float), c(vv, float), u, ud, R)
+    contact_state_at(pa, law, i, c(q, float), c(v, float), c(a, float), c(qv, float), c(vv, float), u, ud, R)
     return u, ud, R
 
 
@@ -596,18 +611,19 @@ def initial_accelerations(p: Prepared, q, v, qv, vv) -> tuple[np.ndarray, np.nda
     """
     M, C, K = p.matrices
     f = p.fleet
-    _, pa, law = p.chunk(0, 1)
+    pa, law, i = p.at(0)
     u, ud, R_rest = contact_state(p, 0, q, v, np.zeros_like(q), qv, vv)
-    n0, idx = pa.n0[0], pa.idx[0]
+    n0, idx = pa.n0[i], pa.idx[i]
     rhs = p.load - C @ v if v.any() else p.load.copy()  # at rest (every solver's t = 0): C v = 0
     if q.any():  # a bridge starting undeflected (no self-weight, or the static split): K q = 0
         rhs -= K @ q
     np.add.at(rhs, idx, -n0 * R_rest[:, None])  # - N^T R_rest
-    a = p.parts.solve_updated("M", idx, n0, law.D[0, :, 5], rhs)
+    # a zero right-hand side (at rest on the approach, or at a support) has a zero solution
+    a = p.parts.solve_updated("M", idx, n0, law.D[i, :, 5], rhs) if rhs.any() else rhs
     if f.n_v:
         F = np.empty(f.n_v)
         vehicle_forcing(law.kcv, law.ccv, p.weight - f.C_vv @ vv - f.K_vv @ qv, u, ud, F)
-        av = np.linalg.solve(f.M, F)
+        av = f.mass_inverse @ F
     else:
         av = np.zeros(0)
     return np.atleast_1d(a), av

@@ -317,17 +317,14 @@ def quasi_static(p: Prepared) -> np.ndarray:
     w_qs(t) = sum_i (-W_i) N_i(t) K^{-1} O^T: the loads passing quasi-statically, the
     denominator of the DAF.
     """
+    from ._contact import quasi_static_history
     PhiT = p.parts.row_influence(p.out_rows)  # (n_out, n): K^-1 O^T, O the output rows
-    n_out = PhiT.shape[0]
-    out = np.empty((p.t.size, n_out))
+    out = np.empty((p.t.size, PhiT.shape[0]))
+    W = np.ascontiguousarray(p.wheel_static, dtype=float)
     for k0, k1 in p.step_ranges():  # by chunks of the path: memory flat in the steps
         pr = p.wheel_rows(k0, k1)
-        nt, nw, width = pr.idx.shape
-        # influence of each wheel on each output point, N_w(t) K^-1 O^T, (n_out, nt, n_w)
-        terms = PhiT[:, pr.idx.reshape(-1)] * pr.n0.reshape(-1)
-        infl = (terms.reshape(-1, width) @ np.ones(width)).reshape(n_out, nt, nw)
-        out[k0:k0 + nt] = -(infl @ p.wheel_static).T
-        del pr, terms, infl  # not alive while the next range is built (peak memory)
+        quasi_static_history(np.ascontiguousarray(pr.idx), np.ascontiguousarray(pr.n0), PhiT, W, k0, out)
+        del pr  # not alive while the next range is built (peak memory)
     return out
 
 

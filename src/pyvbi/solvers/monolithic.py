@@ -125,7 +125,7 @@ class Monolithic(Solver):
         bridge, fleet, st, out = start(p)
         cache = influence_cache(p, self.influence_bytes, self.influence_block, self.prefetch_dofs)
         for k0, k1 in self._chunks(p.t.size):
-            arrays, law = p.chunk(k0, k1)[1:]  # the path of these steps only: memory flat in steps
-            monolithic_loop(bridge, arrays, law, fleet, st, out, k0, k1, cache, k0)
-            del arrays, law  # not alive while the next chunk is built (peak memory)
+            (path, arrays, law), base = p.span(k0, k1)  # the path of these steps only: memory flat in steps
+            monolithic_loop(bridge, arrays, law, fleet, st, out, k0, k1, cache, base)
+            del path, arrays, law  # not alive while the next chunk is built (peak memory)
         return RunOutput.from_outputs(out)

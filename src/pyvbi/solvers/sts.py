@@ -42,10 +42,10 @@ class STS(Solver):
                           float(self.ceiling), np.abs(p.wheel_static), bool(self.per_wheel))
         first_bad = None
         for k0, k1 in self._chunks(nt):
-            arrays, law = p.chunk(k0, k1)[1:]  # the path of these steps only: memory flat in steps
+            (path, arrays, law), base = p.span(k0, k1)  # the path of these steps only: memory flat in steps
             status, k, it, err = sts_loop(bridge, arrays, law, fleet, st, out, ctl, it_out,
-                                          err_out, trace, k0, k1, k0)
-            del arrays, law  # not alive while the next chunk is built (peak memory)
+                                          err_out, trace, k0, k1, base)
+            del path, arrays, law  # not alive while the next chunk is built (peak memory)
             if status == 2:
                 raise ConvergenceError(
                     f"{self.name.upper()} diverged at step {k} (t = {p.t[k]:.4g} s), error "

@@ -135,6 +135,10 @@ class Vehicle:
 
     def total_mass(self) -> float:
         """Total mass carried by the wheels, kg (bodies, axles and contact masses)."""
+        return self._total_mass
+
+    @functools.cached_property
+    def _total_mass(self) -> float:
         return float(self.gravity_dofs @ self.M @ self.gravity_dofs + self.contact_mass.sum())
 
     def static_state(self, gravity: float, ground: np.ndarray | None = None) -> np.ndarray:
@@ -154,12 +158,48 @@ class Vehicle:
         qv = self.static_state(gravity)
         return self.k_cv @ qv + self.contact_mass * gravity + self.contact_force0
 
+    @functools.cached_property
+    def mass_inverse(self) -> np.ndarray:
+        """M^-1 (1/kg, 1/(kg m^2)), shape (n_v, n_v), read-only.
+
+        Computed once per vehicle (its arrays are read-only).
+        """
+        out = np.linalg.inv(self.M) if self.n_v else np.zeros((0, 0))
+        out.flags.writeable = False
+        return out
+
     def frequencies(self) -> np.ndarray:
-        """Natural circular frequencies (rad/s) with the contacts fixed, ascending."""
+        """Natural circular frequencies (rad/s) with the contacts fixed, ascending (read-only)."""
+        return self._frequencies
+
+    @functools.cached_property
+    def _frequencies(self) -> np.ndarray:
         if self.n_v == 0:
             return np.zeros(0)
-        w2 = generalized_eigh(self.k_vv, self.M)
-        return np.sqrt(np.maximum(w2, 0.0))
+        w = np.sqrt(np.maximum(generalized_eigh(self.k_vv, self.M), 0.0))
+        w.flags.writeable = False
+        return w
+
+    def damping_ratios(self) -> np.ndarray:
+        """Modal damping ratios zeta_i = phi_i^T c_v,v phi_i / (2 omega_i), contacts fixed (read-only).
+
+        phi are the mass-normalised modes: this is the diagonal of the modal damping matrix (0
+        for a rigid-body mode), in the order of :meth:`frequencies`.
+        """
+        return self._damping_ratios
+
+    @functools.cached_property
+    def _damping_ratios(self) -> np.ndarray:
+        """Computed once per vehicle, like :meth:`frequencies` (its arrays are read-only)."""
+        if self.n_v == 0:
+            return np.zeros(0)
+        w2, phi = generalized_eigh(self.k_vv, self.M, vectors=True)
+        w = np.sqrt(np.maximum(w2, 0.0))
+        cc = np.einsum("ji,jk,ki->i", phi, self.c_vv, phi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.where(w > 0, cc / (2 * w), 0.0)
+        z.flags.writeable = False
+        return z
 
     def with_name(self, name: str) -> Vehicle:
         return replace(self, name=name)
@@ -396,6 +436,17 @@ class Fleet:
     def static_wheel_loads(self, gravity: float) -> np.ndarray:
         """Static compressive wheel loads W_i on flat rigid ground, N, shape (n_w,)."""
         return np.concatenate([c.vehicle.static_wheel_loads(gravity) for c in self.crossings])
+
+    @functools.cached_property
+    def mass_inverse(self) -> np.ndarray:
+        """M^-1, shape (n_v, n_v): the vehicles' own inverses on the diagonal blocks (read-only)."""
+        vs = [c.vehicle for c in self.crossings]
+        if len(vs) == 1:
+            return vs[0].mass_inverse
+        n = [v.n_v for v in vs]
+        out = _block_diag([v.mass_inverse for v in vs], n, n)
+        out.flags.writeable = False
+        return out
 
     def static_state(self, gravity: float, ground: np.ndarray) -> np.ndarray:
         """Internal DOFs in static equilibrium on ground elevations ``ground`` (m)."""
