@@ -97,16 +97,29 @@ def build_law(k_cc, c_cc, mass, force0, k_cv, c_cv, gravity, r, r1, r2, vel, acc
     collects its terms.
     """
     nt, nw = r.shape
-    g0 = force0 + mass * gravity + k_cc * r + c_cc * r1 + mass * r2
+    g0 = np.empty((nt, nw))
     D = np.empty((nt, nw, 6))
-    D[:, :, 0] = k_cc
-    D[:, :, 1] = c_cc * vel + mass * acc
-    D[:, :, 2] = mass * vel * vel
-    D[:, :, 3] = c_cc
-    D[:, :, 4] = 2.0 * mass * vel
-    D[:, :, 5] = mass
-    return ContactLaw(np.ascontiguousarray(g0), D, np.ascontiguousarray(k_cv, dtype=float),
-                      np.ascontiguousarray(c_cv, dtype=float))
+    c = np.ascontiguousarray
+    own = np.array  # writeable copies of a vehicle's read-only arrays: one specialisation of the loops
+    _law_coefficients(own(k_cc, float), own(c_cc, float), own(mass, float), own(force0, float),
+                      float(gravity), c(r, dtype=float), c(r1, dtype=float), c(r2, dtype=float),
+                      c(vel, dtype=float), c(acc, dtype=float), g0, D)
+    return ContactLaw(g0, D, own(k_cv, float), own(c_cv, float))
+
+
+@nb.njit(cache=True, nogil=True)
+def _law_coefficients(k_cc, c_cc, mass, force0, gravity, r, r1, r2, vel, acc, g0, D):  # pragma: no cover
+    """The terms of eq. (6c) collected by :func:`build_law`, written into g0 (nt, n_w) and D (nt, n_w, 6)."""
+    for k in range(r.shape[0]):
+        for w in range(r.shape[1]):
+            m, cc, v = mass[w], c_cc[w], vel[k, w]
+            g0[k, w] = force0[w] + m * gravity + k_cc[w] * r[k, w] + cc * r1[k, w] + m * r2[k, w]
+            D[k, w, 0] = k_cc[w]
+            D[k, w, 1] = cc * v + m * acc[k, w]
+            D[k, w, 2] = m * v * v
+            D[k, w, 3] = cc
+            D[k, w, 4] = 2.0 * m * v
+            D[k, w, 5] = m
 
 
 @nb.njit(cache=True, nogil=True)

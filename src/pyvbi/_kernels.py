@@ -56,6 +56,15 @@ class FleetOp(NamedTuple):
     kcv: np.ndarray
     ccv: np.ndarray
 
+    @classmethod
+    def build(cls, *arrays) -> FleetOp:
+        """The bundle of writeable contiguous float copies of ``arrays`` (in field order).
+
+        Copies, so that a bundle never holds the read-only arrays of a vehicle or fleet: the
+        compiled loops are specialised once, on writeable arrays.
+        """
+        return cls(*(np.array(a, dtype=float) for a in arrays))
+
 
 class State(NamedTuple):
     """Bridge and vehicle state at the current step (updated in place by the loops)."""

@@ -55,7 +55,7 @@ def suggested_dt(model: Model, wv: np.ndarray | None = None) -> dict:
     n = max(1, int(model.analysis.dt_check_modes))
     w = model.bridge.modes(n)[0]
     T_b = [2 * np.pi / x for x in w if x > 0]
-    l = float(np.max(model.bridge.span_lengths()))
+    l = float(max(model.bridge.span_lengths()))
     c = max(cr.speed for cr in model.crossings)
     T_f = [2 * l / (i * c) for i in range(1, len(T_b) + 1)]
     wv = vehicle_frequencies(model) if wv is None else wv
@@ -274,7 +274,7 @@ def post_run_checks(p: Prepared, res: Result) -> None:
         check_growth(res)
     R = res.contact_force
     lost = R < 0
-    if np.any(lost):
+    if lost.any():
         k, w = np.argwhere(lost)[0]
         res.contact_lost = True
         _flag(p, res.warnings,
@@ -285,7 +285,7 @@ def post_run_checks(p: Prepared, res: Result) -> None:
               error=ContactLossError)
     tol = 1e-9 * res.bridge_length
     on = (res.x_wheels[-1] > tol) & (res.x_wheels[-1] < res.bridge_length - tol)
-    if np.any(on):
+    if on.any():
         _flag(p, res.warnings,
               "a vehicle is still on the bridge at the end of the run: increase "
               "`analysis.duration` (or remove it) to see the whole crossing.")
@@ -484,7 +484,7 @@ def _vehicle_plausibility(model: Model) -> list[str]:
                         f"{PLAUSIBLE['damping_ratio'] * 5:g}: check the damping units (N s/m).")
         from .vehicle.model import wheel_positions
         x0 = wheel_positions((c,), L, np.zeros(1))[0]
-        if np.any((x0 > 1e-9 * L) & (x0 < L * (1 - 1e-9))):
+        if ((x0 > 1e-9 * L) & (x0 < L * (1 - 1e-9))).any():
             msgs.append(f"`vehicles[{i}].start` = {c.start:g} m is on the bridge: the vehicle starts in "
                         "equilibrium on rigid ground, not on the deflected deck, so the start is a transient; "
                         "start it on the approach (start <= 0).")

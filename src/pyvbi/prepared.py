@@ -531,12 +531,10 @@ class Prepared:
         return BridgeOperator.from_parts(self.parts, newmark or a.newmark_bridge, dt or a.dt)
 
     def vehicle_effective(self, newmark: Newmark | None = None, dt: float | None = None):
-        """Vehicle effective matrix a0 M + a1 C + K (N/m), shape (n_v, n_v)."""
-        a = self.model.analysis
-        nm = newmark or a.newmark_vehicle
-        dt = dt or a.dt
-        f = self.fleet
-        return nm.a0(dt) * f.M + nm.a1(dt) * f.C_vv + f.K_vv
+        """Vehicle effective matrix a0 M + a1 C + K (N/m), shape (n_v, n_v) (:meth:`Fleet.effective`)."""
+        nm = newmark or self.model.analysis.newmark_vehicle
+        dt = dt or self.model.analysis.dt
+        return self.fleet.effective(nm.a0(dt), nm.a1(dt))[0]
 
     def fleet_operator(self, newmark: Newmark | None = None, dt: float | None = None) -> FleetOp:
         """The vehicles as a compiled-loop bundle (effective matrix and its inverse)."""
@@ -544,11 +542,8 @@ class Prepared:
         nm = newmark or a.newmark_vehicle
         dt = dt or a.dt
         f = self.fleet
-        Av = self.vehicle_effective(nm, dt)
-        Avinv = np.linalg.inv(Av) if f.n_v else np.zeros((0, 0))
-        c = np.ascontiguousarray
-        return FleetOp(c(f.M, dtype=float), c(f.C_vv, dtype=float), c(Av), Avinv, c(self.weight),
-                       nm.coefficients(dt), c(f.k_cv, dtype=float), c(f.c_cv, dtype=float))
+        Av, Avinv = f.effective(nm.a0(dt), nm.a1(dt))
+        return FleetOp.build(f.M, f.C_vv, Av, Avinv, self.weight, nm.coefficients(dt), f.k_cv, f.c_cv)
 
 
 def prepare(model: Model, t: np.ndarray | None = None) -> Prepared:

@@ -114,7 +114,7 @@ class Result:
             else np.zeros_like(static_w)
         full = {k: (getattr(raw, k) if getattr(raw, k) is not None and getattr(raw, k).shape[0] else None)
                 for k in ("full_q", "full_v", "full_a")}
-        if full["full_q"] is not None and np.any(offset):
+        if full["full_q"] is not None and offset.any():
             full["full_q"] = full["full_q"] + p.q_static
         extra = {**raw.extra, **raw.coupling, **plan_histories(p, full)}
         if raw.error_history is not None:  # the tolerance of an iterative run, for its plots
@@ -306,7 +306,7 @@ def plan_histories(p: Prepared, full: dict) -> dict:
 
 def _shifted(w: np.ndarray, offset: np.ndarray) -> np.ndarray:
     """Add offset to w in place, in the solver's own output array (no copy of a long history)."""
-    if np.any(offset):
+    if offset.any():
         w += offset
     return w
 

@@ -46,7 +46,7 @@ def coupling_matrices(model: Model, path, law, steps, dt: float | None = None) -
     dt = a.dt if dt is None else dt
     nb_, nv = a.newmark_bridge, a.newmark_vehicle
     f = model.fleet
-    Av = nv.a0(dt) * f.M + nv.a1(dt) * f.C_vv + f.K_vv
+    Av = f.effective(nv.a0(dt), nv.a1(dt))[0]
     return np.stack([coupling_matrix(path, law, int(k), nb_.a0(dt), nb_.a1(dt), Av, nv.a1(dt))
                      for k in steps]) if len(steps) else np.zeros((0, f.n_w, 3 * f.n_w))
 

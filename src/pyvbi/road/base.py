@@ -85,7 +85,7 @@ def as_positions(x: ArrayLike) -> np.ndarray:
         If any position is NaN or infinite (usually a diverged solution upstream).
     """
     arr = np.asarray(x, dtype=np.float64)
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise NumericalError(
             "road profile evaluated at a non-finite position x; the vehicle positions "
             "are NaN or infinite (did the solution diverge?)."

@@ -98,7 +98,7 @@ def influence_cache(p: Prepared, budget: int, block: int = INFLUENCE_BLOCK,
         Fewest DOFs for the prefetch (default :data:`PREFETCH_DOFS`).
     """
     n = p.q_init.size
-    rows = int(budget // (8 * max(n, 1))) if np.any(p.coupled) else 0
+    rows = int(budget // (8 * max(n, 1))) if p.coupled.any() else 0
     width = p.out_rows.idx.shape[1]
     bw = p.parts.half_band if p.parts is not None else max(bandwidth(A) for A in p.matrices)
     if width >= 2 * (bw + 1):

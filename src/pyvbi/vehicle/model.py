@@ -23,6 +23,20 @@ import scipy.linalg as sla
 
 from ..errors import ConfigError
 
+MEMO_SIZE = 16
+"""Results each vehicle remembers: static states by (gravity, ground), effective matrices by
+Newmark coefficients (:meth:`Vehicle.static_state`, :meth:`Vehicle.effective`)."""
+
+
+def _remember(memo: dict, key, value) -> None:
+    """memo[key] = value, dropping the oldest entry beyond :data:`MEMO_SIZE`.
+
+    Safe under threads (dask): a race only computes a value twice.
+    """
+    if len(memo) >= MEMO_SIZE:
+        memo.pop(next(iter(memo), None), None)
+    memo[key] = value
+
 
 def _arr(a, shape=None) -> np.ndarray:
     out = np.array(a, dtype=float)
@@ -144,19 +158,71 @@ class Vehicle:
     def static_state(self, gravity: float, ground: np.ndarray | None = None) -> np.ndarray:
         """Internal DOFs in static equilibrium with the contacts at ``ground`` (m), shape (n_v,).
 
-        Solves k_v,v q_v = W_0v - k_cv,v^T r, the static part of eq. (6b).
+        Solves k_v,v q_v = W_0v - k_cv,v^T r, the static part of eq. (6b). Remembered per
+        vehicle by gravity and ground (the last :data:`MEMO_SIZE` of them).
         """
         if self.n_v == 0:
             return np.zeros(0)
-        ground = np.zeros(self.n_w) if ground is None else np.asarray(ground, float)
-        rhs = np.ascontiguousarray(self.weight_vector(gravity) - self.k_cv.T @ ground, dtype=float)
-        k = np.ascontiguousarray(self.k_vv, float)
-        return _solve_small(k.tobytes(), rhs.tobytes(), k.shape[0]).copy()
+        ground = np.zeros(self.n_w) if ground is None else np.ascontiguousarray(ground, float)
+        key = (float(gravity), ground.tobytes())
+        memo = self._memo
+        x = memo.get(key)
+        if x is None:
+            rhs = self.weight_vector(gravity) - self.k_cv.T @ ground
+            x = np.linalg.solve(self.k_vv, rhs)
+            x.flags.writeable = False
+            _remember(memo, key, x)
+        return x.copy()
 
     def static_wheel_loads(self, gravity: float) -> np.ndarray:
         """Static compressive contact forces W_i (N) on a flat rigid ground, shape (n_w,)."""
-        qv = self.static_state(gravity)
-        return self.k_cv @ qv + self.contact_mass * gravity + self.contact_force0
+        key = (float(gravity), None)
+        memo = self._memo
+        W = memo.get(key)
+        if W is None:
+            W = self.k_cv @ self.static_state(gravity) + self.contact_mass * gravity + self.contact_force0
+            W.flags.writeable = False
+            _remember(memo, key, W)
+        return W.copy()
+
+    @functools.cached_property
+    def _fleet_blocks(self) -> dict:
+        """The arrays of a one-vehicle :class:`Fleet` of this vehicle (read-only, built once)."""
+        out = {"M": self.M, "K_vv": self.k_vv, "C_vv": self.c_vv, "k_cv": self.k_cv, "c_cv": self.c_cv,
+               "k_cc": self.k_cc, "c_cc": self.c_cc, "contact_mass": self.contact_mass,
+               "contact_force0": self.contact_force0, "gravity_dofs": self.gravity_dofs,
+               "side": np.sign(self.lateral_offsets), "wheel_vehicle": np.zeros(self.n_w, np.int64),
+               "dof_vehicle": np.zeros(self.n_v, np.int64)}
+        for name, arr in out.items():
+            arr = np.array(arr, dtype=np.int64 if name.endswith("_vehicle") else float)  # contiguous copies
+            arr.flags.writeable = False
+            out[name] = arr
+        return out
+
+    def effective(self, a0: float, a1: float) -> tuple[np.ndarray, np.ndarray]:
+        """Newmark effective matrix A_v = a0 M + a1 c_v,v + k_v,v (N/m) and its inverse, read-only.
+
+        a0 (1/s^2) and a1 (1/s) are the Newmark coefficients of the vehicle's integrator
+        (:meth:`pyvbi.integrate.Newmark.a0`, ``a1``); remembered per vehicle by them.
+        """
+        key = ("effective", float(a0), float(a1))
+        memo = self._memo
+        out = memo.get(key)
+        if out is None:
+            Av = a0 * self.M + a1 * self.c_vv + self.k_vv
+            out = (Av, np.linalg.inv(Av) if self.n_v else np.zeros((0, 0)))
+            for arr in out:
+                arr.flags.writeable = False
+            _remember(memo, key, out)
+        return out
+
+    @functools.cached_property
+    def _memo(self) -> dict:
+        """Static states, wheel loads and effective matrices already computed.
+
+        They stay valid: the vehicle's arrays are read-only.
+        """
+        return {}
 
     @functools.cached_property
     def mass_inverse(self) -> np.ndarray:
@@ -222,14 +288,6 @@ def _generalized_eigh(k: bytes, m: bytes, n: int, vectors: bool):
     for a in (out if vectors else (out,)):
         a.flags.writeable = False
     return out
-
-
-@functools.lru_cache(maxsize=256)
-def _solve_small(a: bytes, b: bytes, n: int) -> np.ndarray:
-    """``np.linalg.solve`` of a small dense system, remembered by its content (read-only)."""
-    x = np.linalg.solve(np.frombuffer(a).reshape(n, n), np.frombuffer(b))
-    x.flags.writeable = False
-    return x
 
 
 @dataclass(frozen=True)
@@ -344,6 +402,10 @@ def _block_diag(mats, rows, cols) -> np.ndarray:
 class Fleet:
     """All crossings stacked into one block-diagonal vehicle system.
 
+    The vehicle blocks (M to ``dof_vehicle``) are read-only, shared with the vehicle itself
+    when there is one: compiled-loop bundles take copies (:meth:`pyvbi._kernels.FleetOp.build`).
+    SI units: kg, N/m, N s/m, m, s.
+
     Attributes
     ----------
     M, K_vv, C_vv : ndarray, shape (n_v, n_v)
@@ -381,44 +443,30 @@ class Fleet:
         if not crossings:
             raise ConfigError("`vehicles` must list at least one vehicle.")
         vs = [c.vehicle for c in crossings]
-        n_w = [v.n_w for v in vs]
-        n_v = [v.n_v for v in vs]
-
-        def cat(attr):
-            if len(vs) == 1:
-                return np.array(getattr(vs[0], attr), float).reshape(-1)
-            return np.concatenate([np.asarray(getattr(v, attr), float) for v in vs])
-
-        def blocks(attr, rows):
-            return _block_diag([getattr(v, attr) for v in vs], rows, n_v)
-
-        k_cv = blocks("k_cv", n_w)
-        c_cv = blocks("c_cv", n_w)
-        vel = np.concatenate([np.full(v.n_w, c.speed * c.direction) for c, v in zip(crossings, vs, strict=True)])
-        labels_w = tuple(f"{i}:{v.name}:{w}" for i, v in enumerate(vs) for w in v.wheel_names)
-        labels_d = tuple(f"{i}:{v.name}:{d}" for i, v in enumerate(vs) for d in v.dof_names)
+        own = [v._fleet_blocks for v in vs]  # each vehicle's blocks, read-only, built once
+        if len(vs) == 1:  # one vehicle: its own blocks, the common case
+            stacked = dict(own[0])
+        else:
+            n_w = [v.n_w for v in vs]
+            n_v = [v.n_v for v in vs]
+            stacked = {}
+            for name, rows in (("M", n_v), ("K_vv", n_v), ("C_vv", n_v), ("k_cv", n_w), ("c_cv", n_w)):
+                stacked[name] = _block_diag([o[name] for o in own], rows, n_v)
+            for name in ("k_cc", "c_cc", "contact_mass", "contact_force0", "gravity_dofs", "side"):
+                stacked[name] = np.concatenate([o[name] for o in own])
+            stacked["wheel_vehicle"] = np.repeat(np.arange(len(vs)), n_w)
+            stacked["dof_vehicle"] = np.repeat(np.arange(len(vs)), n_v)
+            for arr in stacked.values():
+                arr.flags.writeable = False  # like one vehicle's blocks
+        pairs = list(zip(crossings, vs, strict=True))
         return cls(
             crossings=crossings,
-            M=blocks("M", n_v),
-            K_vv=blocks("k_vv", n_v),
-            C_vv=blocks("c_vv", n_v),
-            k_cv=k_cv,
-            c_cv=c_cv,
-            k_cc=cat("k_cc"),
-            c_cc=cat("c_cc"),
-            contact_mass=cat("contact_mass"),
-            contact_force0=cat("contact_force0"),
-            gravity_dofs=cat("gravity_dofs"),
-            velocity=vel,
-            wheel_vehicle=np.repeat(np.arange(len(vs)), n_w),
-            dof_vehicle=np.repeat(np.arange(len(vs)), n_v),
-            wheel_labels=labels_w,
-            dof_labels=labels_d,
-            lateral=np.concatenate([c.lane + c.direction * v.lateral_offsets
-                                    for c, v in zip(crossings, vs, strict=True)]),
-            side=np.concatenate([np.sign(v.lateral_offsets) for v in vs]),
-            acceleration=np.concatenate([np.full(v.n_w, c.acceleration * c.direction)
-                                         for c, v in zip(crossings, vs, strict=True)]),
+            velocity=np.concatenate([np.full(v.n_w, c.speed * c.direction) for c, v in pairs]),
+            wheel_labels=tuple(f"{i}:{v.name}:{w}" for i, v in enumerate(vs) for w in v.wheel_names),
+            dof_labels=tuple(f"{i}:{v.name}:{d}" for i, v in enumerate(vs) for d in v.dof_names),
+            lateral=np.concatenate([c.lane + c.direction * v.lateral_offsets for c, v in pairs]),
+            acceleration=np.concatenate([np.full(v.n_w, c.acceleration * c.direction) for c, v in pairs]),
+            **stacked,
         )
 
     @property
@@ -446,6 +494,21 @@ class Fleet:
         n = [v.n_v for v in vs]
         out = _block_diag([v.mass_inverse for v in vs], n, n)
         out.flags.writeable = False
+        return out
+
+    def effective(self, a0: float, a1: float) -> tuple[np.ndarray, np.ndarray]:
+        """Newmark effective matrix a0 M + a1 C_vv + K_vv (N/m) and its inverse, read-only.
+
+        The vehicles' own (:meth:`Vehicle.effective`) on the diagonal blocks.
+        """
+        vs = [c.vehicle for c in self.crossings]
+        if len(vs) == 1:
+            return vs[0].effective(a0, a1)
+        n = [v.n_v for v in vs]
+        pairs = [v.effective(a0, a1) for v in vs]
+        out = (_block_diag([Av for Av, _ in pairs], n, n), _block_diag([inv for _, inv in pairs], n, n))
+        for arr in out:
+            arr.flags.writeable = False
         return out
 
     def static_state(self, gravity: float, ground: np.ndarray) -> np.ndarray:

@@ -35,11 +35,9 @@ class NewmarkVehicleSolver:
         self.fleet, self.newmark, self.dt, self.gravity = fleet, newmark, dt, gravity
         self.W = fleet.weight_vector(gravity)
         self.q_init = np.asarray(q_init, float)
-        A = newmark.a0(dt) * fleet.M + newmark.a1(dt) * fleet.C_vv + fleet.K_vv
-        c = np.ascontiguousarray
-        self.op = FleetOp(c(fleet.M, dtype=float), c(fleet.C_vv, dtype=float), c(A),
-                          np.linalg.inv(A) if fleet.n_v else np.zeros((0, 0)), c(self.W),
-                          newmark.coefficients(dt), c(fleet.k_cv, dtype=float), c(fleet.c_cv, dtype=float))
+        A, Ainv = fleet.effective(newmark.a0(dt), newmark.a1(dt))
+        self.op = FleetOp.build(fleet.M, fleet.C_vv, A, Ainv, self.W, newmark.coefficients(dt), fleet.k_cv,
+                                fleet.c_cv)
         self._out = None
 
     def _outputs(self, nt: int) -> Outputs:
@@ -59,7 +57,7 @@ class NewmarkVehicleSolver:
         if f.n_v:
             vehicle_forcing(self.op.kcv, self.op.ccv, self.W - f.K_vv @ qv, np.asarray(u0, float),
                             np.asarray(ud0, float), F)
-        av = np.linalg.solve(f.M, F) if f.n_v else F
+        av = f.mass_inverse @ F if f.n_v else F
         e = np.zeros(0)
         return State(e, e, e, qv, vv, av)
 
