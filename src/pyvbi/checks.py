@@ -15,6 +15,8 @@ import numba as nb
 import numpy as np
 
 from .errors import ConfigError, ContactLossError, NumericalError, warn
+from .model import passage_time
+from .vehicle.model import wheel_positions
 
 GROWTH_FACTOR = 1000.0
 """A response more than this many times its static counterpart is a blow-up, not a result:
@@ -482,7 +484,6 @@ def _vehicle_plausibility(model: Model) -> list[str]:
         if z.size and z.max() > PLAUSIBLE["damping_ratio"] * 5:
             msgs.append(f"vehicle {i} has a modal damping ratio of {z.max():.3g} (contacts fixed), above "
                         f"{PLAUSIBLE['damping_ratio'] * 5:g}: check the damping units (N s/m).")
-        from .vehicle.model import wheel_positions
         x0 = wheel_positions((c,), L, np.zeros(1))[0]
         if ((x0 > 1e-9 * L) & (x0 < L * (1 - 1e-9))).any():
             msgs.append(f"`vehicles[{i}].start` = {c.start:g} m is on the bridge: the vehicle starts in "
@@ -519,7 +520,6 @@ def _road_plausibility(model: Model, wv: np.ndarray | None = None) -> list[str]:
                         f"(1/n_max = {1 / n_max:.3g} m): the roughness aliases; reduce `analysis.dt` or "
                         "`road.n_max`.")
     if a.duration is not None:
-        from .model import passage_time
         passage = passage_time(model.bridge.length, model.crossings)
         if a.duration < passage * (1 - 1e-9):
             msgs.append(f"`analysis.duration` = {a.duration:g} s ends before the last axle leaves the bridge "

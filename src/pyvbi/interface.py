@@ -70,7 +70,8 @@ class ContactPath:
 
 
 def contact_path(bridge: Structure, fleet: Fleet, road: Profile, t: np.ndarray,
-                 q_static: np.ndarray | None = None, rows: ContactRows | None = None) -> ContactPath:
+                 q_static: np.ndarray | None = None, rows: ContactRows | None = None,
+                 x: np.ndarray | None = None) -> ContactPath:
     """Contact rows and ground motion under every wheel at times t.
 
     Parameters
@@ -86,13 +87,15 @@ def contact_path(bridge: Structure, fleet: Fleet, road: Profile, t: np.ndarray,
         r* = N q0 + r, rdot* = c N' q0 + c r', rddot* = (c^2 N'' + a N') q0 + c^2 r'' + a r'
         (eq. (4); c = dx/dt, a = d^2x/dt^2 of the contact point).
     rows : ContactRows, optional
-        ``wheel_rows(bridge, fleet, t)`` when already at hand.
+        ``wheel_rows(bridge, fleet, x)`` when already at hand.
+    x : ndarray, shape (nt, n_w), optional
+        ``fleet.positions(bridge.length, t)`` (m) when already at hand.
 
     Returns
     -------
     ContactPath
     """
-    x = fleet.positions(bridge.length, t)
+    x = fleet.positions(bridge.length, t) if x is None else x
     c, acc = fleet.velocities(t)
     rows = wheel_rows(bridge, fleet, x) if rows is None else rows
     if hasattr(road, "evaluate_tracks"):  # a road with left and right wheel tracks

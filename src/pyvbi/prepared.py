@@ -442,12 +442,15 @@ class Prepared:
     def _build_chunk(self, k0: int, k1: int) -> tuple[ContactPath, PathArrays, ContactLaw]:
         a = self.model.analysis
         split = a.static_split and a.self_weight
+        x = self.x_range(k0, k1)
         path = contact_path(self.model.bridge, self.fleet, self.model.road, self.t[k0:k1],
-                            self.q_static if split else None, self.wheel_rows(k0, k1))
+                            self.q_static if split else None, self.wheel_rows(k0, k1, x), x)
         return path, path.arrays(self.coupled), contact_law(self.fleet, path, a.gravity)
 
-    def wheel_rows(self, k0: int, k1: int) -> ContactRows:
+    def wheel_rows(self, k0: int, k1: int, x: np.ndarray | None = None) -> ContactRows:
         """Contact rows under every wheel at steps k0..k1-1, arrays of shape (k1 - k0, n_w, width).
+
+        ``x``: :meth:`x_range` of these steps when already at hand.
 
         The rows of the last range asked for (or of the kept path chunk) are kept, and a range
         inside it is a view of them: the checks, the path chunks and the quasi-static response
@@ -457,7 +460,7 @@ class Prepared:
             if kept is not None and kept[0] <= k0 and k1 <= kept[1]:
                 return _slice_rows(kept[2], k0 - kept[0], k1 - kept[0])
         self._rows = None  # released before the next rows are built (peak memory)
-        rows = wheel_rows(self.model.bridge, self.fleet, self.x_range(k0, k1))
+        rows = wheel_rows(self.model.bridge, self.fleet, self.x_range(k0, k1) if x is None else x)
         self._rows = (k0, k1, rows)
         return rows
 
@@ -597,21 +600,29 @@ def contact_state(p: Prepared, k: int, q, v, a, qv, vv) -> tuple[np.ndarray, ...
     return u, ud, R
 
 
-def initial_accelerations(p: Prepared, q, v, qv, vv) -> tuple[np.ndarray, np.ndarray]:
+def initial_accelerations(p: Prepared, q, v, qv, vv, at_rest: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Accelerations consistent with the equations of motion at t = 0.
 
     Bridge: (M + N^T m_c N) a = F - C v - K q - N^T R_rest, R_rest the contact forces of
     eq. (6c) without the N qddot term and m_c its coefficient; vehicle: M_v a_v = W - C_v v_v
     - K_v q_v - k_cv,v^T u - c_cv,v^T udot (eqs. (4)-(5), (6a) at t = 0).
+
+    ``at_rest``: q is ``p.q_init`` and v = 0, the bridge in static equilibrium with its own
+    load (F = K q_init: q0 = K^-1 f_sw in the total formulation, both zero with the static
+    split or without self weight), so F - C v - K q is exactly zero and not formed (it would
+    be round-off): only the wheels load the bridge.
     """
     M, C, K = p.matrices
     f = p.fleet
     pa, law, i = p.at(0)
     u, ud, R_rest = contact_state(p, 0, q, v, np.zeros_like(q), qv, vv)
     n0, idx = pa.n0[i], pa.idx[i]
-    rhs = p.load - C @ v if v.any() else p.load.copy()  # at rest (every solver's t = 0): C v = 0
-    if q.any():  # a bridge starting undeflected (no self-weight, or the static split): K q = 0
-        rhs -= K @ q
+    if at_rest:
+        rhs = np.zeros_like(p.load)
+    else:
+        rhs = p.load - C @ v if v.any() else p.load.copy()
+        if q.any():  # a bridge starting undeflected: K q = 0
+            rhs -= K @ q
     np.add.at(rhs, idx, -n0 * R_rest[:, None])  # - N^T R_rest
     # a zero right-hand side (at rest on the approach, or at a support) has a zero solution
     a = p.parts.solve_updated("M", idx, n0, law.D[i, :, 5], rhs) if rhs.any() else rhs

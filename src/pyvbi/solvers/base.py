@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..checks import post_run_checks, pre_run_checks
 from ..model import Model
 from ..prepared import BridgeOperator, Prepared, prepare
 from ..results import Result
@@ -107,7 +108,6 @@ class Solver:
         warnings: list[str] = []
         t0 = time.perf_counter()
         p = prepare(model)
-        from ..checks import pre_run_checks
         pre_run_checks(p, warnings)
         screening = self._screen(p, warnings)
         raw = self._run(p, warnings)
@@ -143,7 +143,6 @@ class Solver:
         raise NotImplementedError
 
     def _post_checks(self, p: Prepared, res: Result) -> None:
-        from ..checks import post_run_checks
         post_run_checks(p, res)
 
 

@@ -47,7 +47,7 @@ def initial_state(p: Prepared) -> State:
     v = np.zeros_like(q)
     qv = p.qv_init.copy()
     vv = np.zeros_like(qv)
-    a, av = initial_accelerations(p, q, v, qv, vv)
+    a, av = initial_accelerations(p, q, v, qv, vv, at_rest=True)
     return State(q, v, a, qv, vv, av)
 
 

@@ -231,7 +231,7 @@ class WTH(Solver):
         state_b = state_v = None
         if not passage:
             q0, v0 = p.q_init.copy(), np.zeros_like(p.q_init)
-            acc0, _ = initial_accelerations(p, q0, v0, p.qv_init, np.zeros_like(p.qv_init))
+            acc0, _ = initial_accelerations(p, q0, v0, p.qv_init, np.zeros_like(p.qv_init), at_rest=True)
             self._R[0] = contact_state(p, 0, q0, v0, acc0, p.qv_init, np.zeros_like(p.qv_init))[2]
         for iw, (k0, k1) in enumerate(windows):
             acc.start_window((k1 - k0) * nw)
