@@ -12,7 +12,9 @@ Measures
   (numba cache warm: one run first), each run exactly as the console script does
   (``from pyvbi.cli import main; sys.exit(main())``); beside them, ``python -c pass`` and
   the dependency floor :data:`DEPS` (the packages a run imports plus one trivial function
-  loaded from numba's cache), so ``run`` minus that floor is pyvbi's own share;
+  loaded from numba's cache), so ``run`` minus that floor is pyvbi's own share, and
+  :data:`NUMBA_ONLY` (numpy and numba alone, one cached function), the floor of any
+  numba-compiled run;
 * the phases of that ``run`` in a fresh interpreter (imports, model load, warm-up, solve,
   netCDF save);
 * the per-solve fixed cost of ``pyvbi.solve`` on the paper case: solve time at 1010 and
@@ -24,7 +26,8 @@ Measures
   a coupled monolithic step needs (Newmark predictor, banded M and C products, the moving
   load, one banded Cholesky solve of the bridge, one Newmark step of the oscillator), with the
   paper's matrices; and the paper case's whole ``solve`` per step (fixed cost included) as a
-  multiple of it.
+  multiple of it, the two timed alternately (one solve after each floor run), best of
+  :data:`SOLVE_REPEATS` each.
 
 Prints a table and writes ``benchmarks/results/bench_startup.json``.
 """
@@ -48,6 +51,9 @@ ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "examples" / "paper_2d.toml"
 RESULTS = ROOT / "benchmarks" / "results" / "bench_startup.json"
 REPEATS = 5
+SOLVE_REPEATS = 30
+"""In-process timings (solves, the floor loop) are the best of this many: each takes 2-20 ms,
+so a best-of-5 was still ~10 % above the quiet-machine time on this noisy machine."""
 CLI = "import sys; from pyvbi.cli import main; sys.exit(main())"
 PHASES = r"""
 import time, sys
@@ -110,11 +116,23 @@ rich for the CLI, h5py for the netCDF file) and numba with one trivial function 
 cache (numba's registries are initialised on the first load)."""
 
 
-def deps_time(repeats: int = REPEATS) -> tuple[float, float]:
-    """Best wall and CPU time (s) of a fresh interpreter doing only :data:`DEPS` (cache warm)."""
+NUMBA_ONLY = r"""
+import numpy, numba
+@numba.njit(cache=True)
+def f(x):
+    return x.sum()
+f(numpy.ones(3))
+"""
+"""The least any numba-compiled program pays: numpy, numba and one trivial function loaded from
+its cache (the floor under the issue's 0.6 s target for the whole ``pyvbi run``)."""
+
+
+def deps_time(repeats: int = REPEATS, script_text: str = DEPS) -> tuple[float, float]:
+    """Best wall and CPU time (s) of a fresh interpreter doing only ``script_text`` (default
+    :data:`DEPS`; cache warm)."""
     with tempfile.TemporaryDirectory() as tmp:
         script = Path(tmp) / "deps_floor.py"
-        script.write_text(DEPS)
+        script.write_text(script_text)
         subprocess.run([sys.executable, str(script)], check=True, env=_env())  # fill the cache
         return process_time_of([sys.executable, str(script)], repeats)
 
@@ -215,8 +233,11 @@ def _lower_banded(A: np.ndarray, p: int) -> np.ndarray:
     return out
 
 
-def floor_us_per_step(dt: float) -> float:
-    """Best us/step of :func:`_floor_loop` on the paper case (matrices, contact rows)."""
+def floor_us_per_step(dt: float, repeats: int = SOLVE_REPEATS, between=None) -> float:
+    """Best us/step of :func:`_floor_loop` on the paper case (matrices, contact rows).
+
+    ``between()``, if given, runs after each repetition (untimed): the solve timed side by side.
+    """
     import pyvbi
     from pyvbi.solvers import prepare
     model = pyvbi.load_model(PAPER).with_analysis(dt=dt)
@@ -233,26 +254,37 @@ def floor_us_per_step(dt: float) -> float:
     args = (Lb, Mb, Cb, idx, n0, 4.0e4, 1.8e7, 9.81, dt)  # examples/paper_2d.toml's oscillator
     _floor_loop(*args, np.zeros(n), np.zeros(n), np.zeros(n))
     best = np.inf
-    for _ in range(REPEATS):
+    for _ in range(repeats):
         q, v, a = np.zeros(n), np.zeros(n), np.zeros(n)
         t0 = time.perf_counter()
         _floor_loop(*args, q, v, a)
         best = min(best, time.perf_counter() - t0)
+        if between is not None:
+            between()
     return best / (idx.shape[0] - 1) * 1e6
 
 
-def solve_time(dt: float) -> tuple[float, int]:
+def solve_time(dt: float, repeats: int = SOLVE_REPEATS) -> tuple[float, int]:
     """Best wall time (s) of ``pyvbi.solve`` of the paper case at ``dt`` and its step count."""
+    timer = _solve_timer(dt)
+    for _ in range(repeats):
+        timer()
+    return timer.best, timer.steps
+
+
+def _solve_timer(dt: float):
+    """A callable that times one ``pyvbi.solve`` of the paper case at ``dt``, keeping the best
+    (``.best``, s) and the step count (``.steps``)."""
     import pyvbi
-    model = pyvbi.load_model(PAPER)
-    model = model.with_analysis(dt=dt)
-    pyvbi.solve(model)
-    best = np.inf
-    for _ in range(REPEATS):
+    model = pyvbi.load_model(PAPER).with_analysis(dt=dt)
+    res = pyvbi.solve(model)
+
+    def timer() -> None:
         t0 = time.perf_counter()
-        res = pyvbi.solve(model)
-        best = min(best, time.perf_counter() - t0)
-    return best, res.t.size - 1
+        pyvbi.solve(model)
+        timer.best = min(timer.best, time.perf_counter() - t0)
+    timer.best, timer.steps = np.inf, res.t.size - 1
+    return timer
 
 
 def short_solve_time(steps: int = 10, repeats: int = 200, new_models: bool = False) -> float:
@@ -293,18 +325,20 @@ def main() -> None:
                  "info": process_time(["info", str(PAPER)]),
                  "run": process_time(["run", str(PAPER), "-o", str(out), "-q", "--overwrite"])}
         times["dependencies only"] = deps_time()
+        times["numpy + numba only"] = deps_time(script_text=NUMBA_ONLY)
         times["python -c pass"] = process_time_of([sys.executable, "-c", "pass"])
         proc = {k: v[0] for k, v in times.items()}
         proc_cpu = {k: v[1] for k, v in times.items()}
         phases = run_phases(out)
         phases_nowarm = run_phases(out, warm=False)
-    T1, n1 = solve_time(1e-3)
+    paper = _solve_timer(1e-3)  # timed side by side with the floor: one solve after each floor run
+    floor = floor_us_per_step(1e-3, between=paper)
+    T1, n1 = paper.best, paper.steps
     T2, n2 = solve_time(1e-4)
     per_step = (T2 - T1) / (n2 - n1)
     fixed = T1 - n1 * per_step
     short = short_solve_time()
     short_new = short_solve_time(new_models=True)
-    floor = floor_us_per_step(1e-3)
     rows = {
         "process_s": proc, "process_cpu_s": proc_cpu,
         "run_phases_s": dict(zip(["imports", "load", "warm_up", "solve", "save"], phases,

@@ -326,7 +326,10 @@ class Beam2D(RayleighDamped):
         return int((self.dof_map >= 0).sum())
 
     def span_midpoints(self) -> np.ndarray:
-        return np.cumsum(self.spans) - 0.5 * np.asarray(self.spans)
+        mid = self._cache.get("midpoints")  # the beam's parameters are immutable: computed once
+        if mid is None:
+            mid = self._cache["midpoints"] = np.cumsum(self.spans) - 0.5 * np.asarray(self.spans)
+        return mid.copy()
 
     def span_lengths(self) -> np.ndarray:
         return np.asarray(self.spans)
@@ -396,16 +399,23 @@ class Beam2D(RayleighDamped):
             ) from None
 
     def self_weight(self, gravity: float) -> np.ndarray:
-        """Consistent nodal loads (N, N m) of the self weight, downward (negative), shape (n_dof,)."""
-        h, _, m = self.element_props
-        q = -m * gravity
-        half, moment = q * h / 2, q * h * h / 12
-        full = np.zeros(2 * len(self.nodes))
-        full[0:-2:2] += half      # w_i of each element (as np.add.at: a node gets a + b = b + a)
-        full[1:-2:2] += moment    # theta_i
-        full[2::2] += half        # w_j
-        full[3::2] -= moment      # theta_j
-        return full[self.dof_map >= 0]
+        """Consistent nodal loads (N, N m) of the self weight, downward (negative), shape (n_dof,).
+
+        Remembered per gravity (the beam's parameters are immutable).
+        """
+        key = ("self_weight", float(gravity))
+        f = self._cache.get(key)
+        if f is None:
+            h, _, m = self.element_props
+            q = -m * gravity
+            half, moment = q * h / 2, q * h * h / 12
+            full = np.zeros(2 * len(self.nodes))
+            full[0:-2:2] += half      # w_i of each element (as np.add.at: a node gets a + b = b + a)
+            full[1:-2:2] += moment    # theta_i
+            full[2::2] += half        # w_j
+            full[3::2] -= moment      # theta_j
+            f = self._cache[key] = full[self.dof_map >= 0]
+        return f.copy()
 
     def static_response(self, x_loads, loads, x_out=None) -> np.ndarray:
         """Static displacement under vertical point loads.
