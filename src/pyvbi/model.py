@@ -235,6 +235,10 @@ class Model:
 
     def end_time(self) -> float:
         """Time (s) when the last axle leaves the bridge plus the free-vibration time."""
+        return self._end_time
+
+    @cached_property
+    def _end_time(self) -> float:
         return end_time(self.bridge.length, self.crossings, self.analysis)
 
     def n_steps(self, dt: float | None = None) -> int:

@@ -83,31 +83,31 @@ def hermite(xi: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
     """
     xi = np.asarray(xi, float)
     h = np.broadcast_to(np.asarray(h, float), xi.shape)
-    rows = np.empty((3, 4, xi.size))  # (N, N', N'') x (4 functions) x points
+    rows = np.empty((3, xi.size, 4))  # (N, N', N'') x points x (4 functions)
     _hermite_into(np.ascontiguousarray(xi).reshape(-1), np.ascontiguousarray(h).reshape(-1), rows)
-    out = np.ascontiguousarray(rows.transpose(0, 2, 1)).reshape((3,) + xi.shape + (4,))
+    out = rows.reshape((3,) + xi.shape + (4,))
     return out[0], out[1], out[2]
 
 
 @nb.njit(cache=True, nogil=True)
 def _hermite_at(xi, h, out, p):  # pragma: no cover
-    """The Hermite cubics of :func:`hermite` at one point: out[:, :, p] = (N, N', N'') (SI)."""
+    """The Hermite cubics of :func:`hermite` at one point: out[:, p, :] = (N, N', N'') (SI)."""
     x2 = xi * xi
     x3 = x2 * xi
     t3x2, t2x3, t6xi, t6x2, t12xi = 3 * x2, 2 * x3, 6 * xi, 6 * x2, 12 * xi
-    out[0, 0, p] = (1 - t3x2) + t2x3                       # 1 - 3 xi^2 + 2 xi^3
-    out[0, 1, p] = h * ((xi - 2 * x2) + x3)                # h (xi - 2 xi^2 + xi^3)
-    out[0, 2, p] = t3x2 - t2x3                             # 3 xi^2 - 2 xi^3
-    out[0, 3, p] = h * (x3 - x2)                           # h (xi^3 - xi^2)
-    out[1, 0, p] = (t6x2 - t6xi) / h                       # (-6 xi + 6 xi^2) / h
-    out[1, 1, p] = (1 - 4 * xi) + t3x2                     # 1 - 4 xi + 3 xi^2
-    out[1, 2, p] = (t6xi - t6x2) / h                       # (6 xi - 6 xi^2) / h
-    out[1, 3, p] = t3x2 - 2 * xi                           # 3 xi^2 - 2 xi
+    out[0, p, 0] = (1 - t3x2) + t2x3                       # 1 - 3 xi^2 + 2 xi^3
+    out[0, p, 1] = h * ((xi - 2 * x2) + x3)                # h (xi - 2 xi^2 + xi^3)
+    out[0, p, 2] = t3x2 - t2x3                             # 3 xi^2 - 2 xi^3
+    out[0, p, 3] = h * (x3 - x2)                           # h (xi^3 - xi^2)
+    out[1, p, 0] = (t6x2 - t6xi) / h                       # (-6 xi + 6 xi^2) / h
+    out[1, p, 1] = (1 - 4 * xi) + t3x2                     # 1 - 4 xi + 3 xi^2
+    out[1, p, 2] = (t6xi - t6x2) / h                       # (6 xi - 6 xi^2) / h
+    out[1, p, 3] = t3x2 - 2 * xi                           # 3 xi^2 - 2 xi
     h2 = h * h
-    out[2, 0, p] = (t12xi - 6) / h2                        # (12 xi - 6) / h^2
-    out[2, 1, p] = (t6xi - 4) / h                          # (6 xi - 4) / h
-    out[2, 2, p] = (6 - t12xi) / h2                        # (6 - 12 xi) / h^2
-    out[2, 3, p] = (t6xi - 2) / h                          # (6 xi - 2) / h
+    out[2, p, 0] = (t12xi - 6) / h2                        # (12 xi - 6) / h^2
+    out[2, p, 1] = (t6xi - 4) / h                          # (6 xi - 4) / h
+    out[2, p, 2] = (6 - t12xi) / h2                        # (6 - 12 xi) / h^2
+    out[2, p, 3] = (t6xi - 2) / h                          # (6 xi - 2) / h
 
 
 @nb.njit(cache=True, nogil=True)
@@ -122,7 +122,7 @@ def _beam_rows(x, nodes, h_el, dof_map, vals, idx):  # pragma: no cover
 
     Per point: the element (the inner nodes searched, so the ends belong to the first and
     last elements), xi clipped to [0, 1] (NaN stays NaN), :func:`_hermite_at`, and the rows
-    zeroed at restrained DOFs and off the beam. ``vals`` (3, 4, points), ``idx`` (points, 4).
+    zeroed at restrained DOFs and off the beam. ``vals`` (3, points, 4), ``idx`` (points, 4).
     """
     inner = nodes[1:-1]
     top = nodes[-1]
@@ -142,7 +142,7 @@ def _beam_rows(x, nodes, h_el, dof_map, vals, idx):  # pragma: no cover
             keep = 1.0 if (d >= 0 and on) else 0.0
             idx[p, j] = d if keep else 0
             for r in range(3):
-                vals[r, j, p] *= keep
+                vals[r, p, j] *= keep
 
 
 def element_stiffness(EI: float, h: float) -> np.ndarray:
@@ -464,12 +464,12 @@ class Beam2D(RayleighDamped):
         """
         x = np.asarray(x, float)
         npts = x.size
-        vals = np.empty((3, 4, npts))
+        vals = np.empty((3, npts, 4))
         idx = np.empty((npts, 4), np.int64)
         _beam_rows(np.ascontiguousarray(x).reshape(-1), self.nodes, self.element_props[0], self.dof_map,
                    vals, idx)
         shape = x.shape + (4,)
-        vals = np.ascontiguousarray(vals.transpose(0, 2, 1)).reshape((3,) + shape)
+        vals = vals.reshape((3,) + shape)
         return ContactRows(idx.reshape(shape), vals[0], vals[1], vals[2])
 
     def deflection_at(self, q: np.ndarray, x: np.ndarray) -> np.ndarray:
