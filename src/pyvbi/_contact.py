@@ -152,11 +152,12 @@ def quasi_static_history(idx, val, phi, W, k0, out):  # pragma: no cover
     they are seen through, and ``idx``, ``val`` the contact rows N of the steps, shape
     (nt, n_w, width).
     """
-    for k in range(idx.shape[0]):
-        for o in range(phi.shape[0]):
+    for o in range(phi.shape[0]):
+        row = phi[o]  # one view per output point, not per step
+        for k in range(idx.shape[0]):
             s = 0.0
             for w in range(idx.shape[1]):
-                s += W[w] * dot_row_at(idx, val, k, w, phi[o])
+                s += W[w] * dot_row_at(idx, val, k, w, row)
             out[k0 + k, o] = -s
 
 

@@ -55,19 +55,17 @@ def suggested_dt(model: Model, wv: np.ndarray | None = None) -> dict:
         (list), ``T_forcing`` (list).
     """
     n = max(1, int(model.analysis.dt_check_modes))
-    w = model.bridge.modes(n)[0]
-    T_b = [2 * np.pi / x for x in w if x > 0]
+    T_b = [2 * np.pi / x for x in model.bridge.modes(n)[0].tolist() if x > 0]  # floats, s
     l = float(max(model.bridge.span_lengths()))
     c = max(cr.speed for cr in model.crossings)
     T_f = [2 * l / (i * c) for i in range(1, len(T_b) + 1)]
     wv = vehicle_frequencies(model) if wv is None else wv
-    wv = wv[wv > 0]
-    T_v = float(2 * np.pi / wv.max()) if wv.size else np.inf
+    w_max = float(wv.max()) if wv.size else 0.0
+    T_v = 2 * np.pi / w_max if w_max > 0 else np.inf
     cands = {"T_vehicle/10": T_v / 10, **{f"T_{i + 1}/10": T / 10 for i, T in enumerate(T_b)},
              **{f"Tbar_{i + 1}/10": T / 10 for i, T in enumerate(T_f)}}
     key = min(cands, key=cands.get)
-    return {"dt": float(cands[key]), "governed_by": key, "T_vehicle": T_v,
-            "T_bridge": [float(x) for x in T_b], "T_forcing": [float(x) for x in T_f]}
+    return {"dt": float(cands[key]), "governed_by": key, "T_vehicle": T_v, "T_bridge": T_b, "T_forcing": T_f}
 
 
 def _flag(p: Prepared, warnings: list[str], message: str, error=ConfigError) -> None:

@@ -458,14 +458,17 @@ class Fleet:
             stacked["dof_vehicle"] = np.repeat(np.arange(len(vs)), n_v)
             for arr in stacked.values():
                 arr.flags.writeable = False  # like one vehicle's blocks
-        pairs = list(zip(crossings, vs, strict=True))
+        per_wheel = [(np.full(v.n_w, c.speed * c.direction), c.lane + c.direction * v.lateral_offsets,
+                      np.full(v.n_w, c.acceleration * c.direction)) for c, v in zip(crossings, vs, strict=True)]
+        velocity, lateral, acceleration = (per_wheel[0] if len(vs) == 1 else
+                                           (np.concatenate(a) for a in zip(*per_wheel, strict=True)))
         return cls(
             crossings=crossings,
-            velocity=np.concatenate([np.full(v.n_w, c.speed * c.direction) for c, v in pairs]),
+            velocity=velocity,
             wheel_labels=tuple(f"{i}:{v.name}:{w}" for i, v in enumerate(vs) for w in v.wheel_names),
             dof_labels=tuple(f"{i}:{v.name}:{d}" for i, v in enumerate(vs) for d in v.dof_names),
-            lateral=np.concatenate([c.lane + c.direction * v.lateral_offsets for c, v in pairs]),
-            acceleration=np.concatenate([np.full(v.n_w, c.acceleration * c.direction) for c, v in pairs]),
+            lateral=lateral,
+            acceleration=acceleration,
             **stacked,
         )
 
