@@ -244,6 +244,18 @@ def _store_vehicle(k, st, out):  # pragma: no cover
 
 
 @nb.njit(cache=True, nogil=True)
+def store_row(k, st, R, out):  # pragma: no cover
+    """Row k of every history in ``out`` from the state ``st`` and the contact forces R (N).
+
+    Stored as the loops store their steps (for the row of t = 0 of a per-step solver).
+    """
+    _store_outputs(k, st.q, st.v, st.a, out)
+    _store_vehicle(k, st, out)
+    for w in range(R.shape[0]):
+        out.R[k, w] = R[w]
+
+
+@nb.njit(cache=True, nogil=True)
 def _store_state(k, q, v, a, oq, ov, oa):  # pragma: no cover
     """Row k of the histories oq, ov, oa := q, v, a."""
     for i in range(q.shape[0]):

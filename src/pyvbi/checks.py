@@ -291,10 +291,27 @@ def post_run_checks(p: Prepared, res: Result) -> None:
               "`analysis.duration` (or remove it) to see the whole crossing.")
 
 
-def _first_exceed(dev: np.ndarray, bound: float) -> int | None:
-    if np.abs(dev).max() <= bound:  # the usual case in one reduction (a NaN max goes on below)
-        return None
-    over = np.flatnonzero(np.abs(dev).reshape(dev.shape[0], -1).max(axis=1) > bound)
+@nb.njit(cache=True, nogil=True)
+def _max_deviation(a, ref):  # pragma: no cover
+    """The largest |a[k, j] - ref[j]| over a 2D history ``a`` (NaN if any entry is NaN), one pass."""
+    m = 0.0
+    for k in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            d = abs(a[k, j] - ref[j])
+            if d != d:
+                return d
+            if d > m:
+                m = d
+    return m
+
+
+def _first_exceed(a: np.ndarray, ref: np.ndarray, bound: float) -> int | None:
+    """First step k with max_j |a[k, j] - ref[j]| > bound, or None."""
+    a2 = a.reshape(a.shape[0], -1)
+    if _max_deviation(a2, np.ascontiguousarray(ref, dtype=float).reshape(-1)) <= bound:
+        return None  # the usual case, one pass without temporaries (a NaN goes on below)
+    dev = np.abs(a2 - ref.reshape(-1))
+    over = np.flatnonzero(dev.max(axis=1) > bound)
     return int(over[0]) if over.size else None
 
 
@@ -308,16 +325,16 @@ def check_growth(res: Result) -> None:
     on the stored outputs after the solve. Skipped when the static response is zero
     (gravity = 0).
     """
-    checks = (("bridge displacement", res.bridge_w - res.static_w,
-               float(np.abs(res.quasi_static_w).max(initial=0.0)), "m"),
-              ("contact force", res.contact_force - res.wheel_static,
-               float(np.abs(res.wheel_static).max(initial=0.0)), "N"))
-    for name, dev, ref, unit in checks:
-        if ref <= 0 or dev.size == 0:
+    qs, W = res.quasi_static_w, np.asarray(res.wheel_static, float)
+    checks = (("bridge displacement", res.bridge_w, np.asarray(res.static_w, float),
+               _max_deviation(qs.reshape(qs.shape[0], -1), np.zeros(qs[0].size)) if qs.size else 0.0, "m"),
+              ("contact force", res.contact_force, W, float(np.abs(W).max(initial=0.0)), "N"))
+    for name, hist, static, ref, unit in checks:
+        if not ref > 0 or hist.size == 0:
             continue
-        k = _first_exceed(dev, GROWTH_FACTOR * ref)
+        k = _first_exceed(hist, static, GROWTH_FACTOR * ref)
         if k is not None:
-            peak = float(np.abs(dev).max())
+            peak = float(np.abs(hist - static).max())
             raise NumericalError(
                 f"the solution grew without bound: the {name} exceeds {GROWTH_FACTOR:g} times its "
                 f"static value ({ref:.3g} {unit}) at t = {res.t[k]:.4g} s and reaches {peak:.3g} "

@@ -617,14 +617,16 @@ def initial_accelerations(p: Prepared, q, v, qv, vv, at_rest: bool = False) -> t
     pa, law, i = p.at(0)
     u, ud, R_rest = contact_state(p, 0, q, v, np.zeros_like(q), qv, vv)
     n0, idx = pa.n0[i], pa.idx[i]
+    wheels = -n0 * R_rest[:, None]
     if at_rest:
         rhs = np.zeros_like(p.load)
     else:
         rhs = p.load - C @ v if v.any() else p.load.copy()
         if q.any():  # a bridge starting undeflected: K q = 0
             rhs -= K @ q
-    np.add.at(rhs, idx, -n0 * R_rest[:, None])  # - N^T R_rest
-    # a zero right-hand side (at rest on the approach, or at a support) has a zero solution
+    if wheels.any():
+        np.add.at(rhs, idx, wheels)  # - N^T R_rest
+    # a zero right-hand side (at rest, the wheels on the approach or at a support) has a zero solution
     a = p.parts.solve_updated("M", idx, n0, law.D[i, :, 5], rhs) if rhs.any() else rhs
     if f.n_v:
         F = np.empty(f.n_v)

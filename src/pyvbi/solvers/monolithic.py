@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._banded import NARROW_BAND, bandwidth
-from .._kernels import InfluenceCache, Outputs, State, monolithic_loop
+from .._kernels import InfluenceCache, Outputs, State, monolithic_loop, store_row
 from ..prepared import Prepared, contact_state, initial_accelerations
 from .base import RunOutput, Solver
 
@@ -30,15 +30,8 @@ def allocate_outputs(p: Prepared, store_full: bool) -> Outputs:
 
 
 def store_initial(p: Prepared, out: Outputs, st: State, R0) -> None:
-    """Write the state at t = 0 into row 0 of the outputs."""
-    rows = p.out_rows
-    for arr, vec in ((out.w, st.q), (out.v, st.v), (out.a, st.a)):
-        arr[0] = (rows.n0 * vec[rows.idx]).sum(-1)
-    for arr, vec in ((out.qv, st.qv), (out.vv, st.vv), (out.av, st.av)):
-        arr[0] = vec
-    out.R[0] = R0
-    if out.full_q.shape[0]:
-        out.full_q[0], out.full_v[0], out.full_a[0] = st.q, st.v, st.a
+    """Write the state at t = 0 into row 0 of the outputs (by the loops' own store)."""
+    store_row(0, st, np.ascontiguousarray(R0, dtype=float), out)
 
 
 def initial_state(p: Prepared) -> State:
