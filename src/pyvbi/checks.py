@@ -495,12 +495,12 @@ def _vehicle_plausibility(model: Model) -> list[str]:
         if m > 0 and not (lo <= m <= hi):
             msgs.append(f"vehicle {i} has a total mass of {m:.4g} kg, outside {lo:g}-{hi:g} kg: check the units "
                         "(kg, not t).")
-        z = c.vehicle.damping_ratios()
-        if z.size and z.max() > PLAUSIBLE["damping_ratio"] * 5:
-            msgs.append(f"vehicle {i} has a modal damping ratio of {z.max():.3g} (contacts fixed), above "
+        z = max(c.vehicle.damping_ratios().tolist(), default=0.0)  # a few floats: no array reduction
+        if z > PLAUSIBLE["damping_ratio"] * 5:
+            msgs.append(f"vehicle {i} has a modal damping ratio of {z:.3g} (contacts fixed), above "
                         f"{PLAUSIBLE['damping_ratio'] * 5:g}: check the damping units (N s/m).")
-        x0 = wheel_positions((c,), L, np.zeros(1))[0]
-        if ((x0 > 1e-9 * L) & (x0 < L * (1 - 1e-9))).any():
+        x0 = wheel_positions((c,), L, np.zeros(1))[0].tolist()
+        if any(1e-9 * L < x < L * (1 - 1e-9) for x in x0):
             msgs.append(f"`vehicles[{i}].start` = {c.start:g} m is on the bridge: the vehicle starts in "
                         "equilibrium on rigid ground, not on the deflected deck, so the start is a transient; "
                         "start it on the approach (start <= 0).")
@@ -512,7 +512,8 @@ def _road_plausibility(model: Model, wv: np.ndarray | None = None) -> list[str]:
     a = model.analysis
     c = max(cr.speed for cr in model.crossings)
     wv = vehicle_frequencies(model) if wv is None else wv
-    f_v = float(wv.max()) / (2 * np.pi) if wv.size and wv.max() > 0 else 0.0
+    w_max = max(wv.tolist(), default=0.0)
+    f_v = w_max / (2 * np.pi) if w_max > 0 else 0.0
     lo, hi = PLAUSIBLE["gd_n0"]
     for r in _unwrap_roads(model.road):
         gd = getattr(r, "gd_n0", None)
