@@ -253,6 +253,10 @@ class Model:
 
     def path_extent(self) -> tuple[float, float]:
         """Range of abscissae (m) covered by the contact points over the run (its time grid)."""
+        return self._path_extent
+
+    @cached_property
+    def _path_extent(self) -> tuple[float, float]:
         t = np.array([0.0, self.analysis.dt * self.n_steps()])  # the last time of time_grid()
         x = self.fleet.positions(self.bridge.length, t)
         return float(x.min()), float(x.max())

@@ -376,8 +376,11 @@ def wheel_velocities(crossings: Sequence[Crossing], t: np.ndarray) -> tuple[np.n
     vel, acc = [], []
     for cr in crossings:
         shape = t.shape + (cr.vehicle.n_w,)
-        v = np.empty(shape)
-        v[...] = (cr.direction * cr.speed_at(t))[..., None]
+        if cr.acceleration == 0.0:  # constant speed: speed + 0 t is the speed itself
+            v = np.full(shape, float(cr.direction * cr.speed))
+        else:
+            v = np.empty(shape)
+            v[...] = (cr.direction * cr.speed_at(t))[..., None]
         vel.append(v)
         acc.append(np.full(shape, float(cr.direction * cr.acceleration)))
     if len(vel) == 1:
