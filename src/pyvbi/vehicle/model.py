@@ -28,6 +28,12 @@ MEMO_SIZE = 16
 Newmark coefficients (:meth:`Vehicle.static_state`, :meth:`Vehicle.effective`)."""
 
 
+def _labels(vehicles) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Wheel and DOF labels of a fleet of ``vehicles``: "<index>:<name>:<wheel or DOF name>"."""
+    return (tuple(f"{i}:{v.name}:{w}" for i, v in enumerate(vehicles) for w in v.wheel_names),
+            tuple(f"{i}:{v.name}:{d}" for i, v in enumerate(vehicles) for d in v.dof_names))
+
+
 def _remember(memo: dict, key, value) -> None:
     """memo[key] = value, dropping the oldest entry beyond :data:`MEMO_SIZE`.
 
@@ -187,7 +193,7 @@ class Vehicle:
 
     @functools.cached_property
     def _fleet_blocks(self) -> dict:
-        """The arrays of a one-vehicle :class:`Fleet` of this vehicle (read-only, built once)."""
+        """The arrays (read-only) and labels of a one-vehicle :class:`Fleet` of this vehicle, built once."""
         out = {"M": self.M, "K_vv": self.k_vv, "C_vv": self.c_vv, "k_cv": self.k_cv, "c_cv": self.c_cv,
                "k_cc": self.k_cc, "c_cc": self.c_cc, "contact_mass": self.contact_mass,
                "contact_force0": self.contact_force0, "gravity_dofs": self.gravity_dofs,
@@ -197,6 +203,7 @@ class Vehicle:
             arr = np.array(arr, dtype=np.int64 if name.endswith("_vehicle") else float)  # contiguous copies
             arr.flags.writeable = False
             out[name] = arr
+        out["labels"] = _labels((self,))
         return out
 
     def effective(self, a0: float, a1: float) -> tuple[np.ndarray, np.ndarray]:
@@ -448,7 +455,7 @@ class Fleet:
         vs = [c.vehicle for c in crossings]
         own = [v._fleet_blocks for v in vs]  # each vehicle's blocks, read-only, built once
         if len(vs) == 1:  # one vehicle: its own blocks, the common case
-            stacked = dict(own[0])
+            stacked = {k: a for k, a in own[0].items() if k != "labels"}
         else:
             n_w = [v.n_w for v in vs]
             n_v = [v.n_v for v in vs]
@@ -465,11 +472,12 @@ class Fleet:
                       np.full(v.n_w, c.acceleration * c.direction)) for c, v in zip(crossings, vs, strict=True)]
         velocity, lateral, acceleration = (per_wheel[0] if len(vs) == 1 else
                                            (np.concatenate(a) for a in zip(*per_wheel, strict=True)))
+        labels = own[0]["labels"] if len(vs) == 1 else _labels(vs)
         return cls(
             crossings=crossings,
             velocity=velocity,
-            wheel_labels=tuple(f"{i}:{v.name}:{w}" for i, v in enumerate(vs) for w in v.wheel_names),
-            dof_labels=tuple(f"{i}:{v.name}:{d}" for i, v in enumerate(vs) for d in v.dof_names),
+            wheel_labels=labels[0],
+            dof_labels=labels[1],
             lateral=lateral,
             acceleration=acceleration,
             **stacked,
