@@ -417,11 +417,11 @@ class Prepared:
         """The kept path range holding steps k0..k1-1, and its first step ``base``.
 
         Row i of its arrays is step base + i (the compiled loops take ``base`` and index in
-        place: no views). Built from the model for these steps only (the same elementwise functions of t as the
-        whole path). The last range built is kept; a range starting at step 0 is built with the
-        first ``PATH_CHUNK + 1`` steps (the head of the run and the first chunk of a per-step
-        solver in one evaluation). Before that range is released, step 0's views are kept for
-        the whole run (they keep at most that first range alive).
+        place: no views). Built from the model for these steps only (the same elementwise
+        functions of t as the whole path). The last range built is kept; a range starting at
+        step 0 is built with the first ``PATH_CHUNK + 1`` steps (the head of the run and the
+        first chunk of a per-step solver in one evaluation). Before that range is released,
+        step 0's views are kept for the whole run (they keep at most that first range alive).
         """
         w = self._window
         if w is None or not (w[0] <= k0 and k1 <= w[1]):

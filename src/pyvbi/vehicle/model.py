@@ -54,6 +54,10 @@ def _arr(a, shape=None) -> np.ndarray:
 class Vehicle:
     """A linear vehicle model (SI units: kg, N/m, N s/m, m).
 
+    Its arrays are read-only, so what is derived from them (frequencies, damping ratios, M^-1,
+    effective matrices, static states) is computed once and kept on the vehicle; a variant is
+    a new vehicle (``dataclasses.replace``).
+
     Parameters
     ----------
     name : str
