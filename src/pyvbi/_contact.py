@@ -99,12 +99,12 @@ def build_law(k_cc, c_cc, mass, force0, k_cv, c_cv, gravity, r, r1, r2, vel, acc
     nt, nw = r.shape
     g0 = np.empty((nt, nw))
     D = np.empty((nt, nw, 6))
+    # the vehicle blocks as writeable copies (a fleet's are read-only): one specialisation of the loops
+    k_cc, c_cc, mass, force0, k_cv, c_cv = (np.array(a, dtype=float) for a in (k_cc, c_cc, mass, force0, k_cv, c_cv))
     c = np.ascontiguousarray
-    own = np.array  # writeable copies of a vehicle's read-only arrays: one specialisation of the loops
-    _law_coefficients(own(k_cc, float), own(c_cc, float), own(mass, float), own(force0, float),
-                      float(gravity), c(r, dtype=float), c(r1, dtype=float), c(r2, dtype=float),
-                      c(vel, dtype=float), c(acc, dtype=float), g0, D)
-    return ContactLaw(g0, D, own(k_cv, float), own(c_cv, float))
+    _law_coefficients(k_cc, c_cc, mass, force0, float(gravity), c(r, dtype=float), c(r1, dtype=float),
+                      c(r2, dtype=float), c(vel, dtype=float), c(acc, dtype=float), g0, D)
+    return ContactLaw(g0, D, k_cv, c_cv)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -153,7 +153,7 @@ def quasi_static_history(idx, val, phi, W, k0, out):  # pragma: no cover
     (nt, n_w, width).
     """
     for o in range(phi.shape[0]):
-        row = phi[o]  # one view per output point, not per step
+        row = phi[o]
         for k in range(idx.shape[0]):
             s = 0.0
             for w in range(idx.shape[1]):

@@ -325,9 +325,9 @@ def check_growth(res: Result) -> None:
     on the stored outputs after the solve. Skipped when the static response is zero
     (gravity = 0).
     """
-    qs, W = res.quasi_static_w, np.asarray(res.wheel_static, float)
+    W = np.asarray(res.wheel_static, float)
     checks = (("bridge displacement", res.bridge_w, np.asarray(res.static_w, float),
-               _max_deviation(qs.reshape(qs.shape[0], -1), np.zeros(qs[0].size)) if qs.size else 0.0, "m"),
+               float(np.abs(res.quasi_static_w).max(initial=0.0)), "m"),
               ("contact force", res.contact_force, W, float(np.abs(W).max(initial=0.0)), "N"))
     for name, hist, static, ref, unit in checks:
         if not ref > 0 or hist.size == 0:

@@ -23,6 +23,7 @@ from .integrate import Newmark
 from .interface import ContactPath, contact_law, contact_path, coupled_wheels, wheel_rows
 from .model import Model
 from .vehicle.model import Fleet
+from .vehicle.solver import fleet_op
 
 PATH_CHUNK = 5000
 """Steps of the contact path built at a time by :meth:`Prepared.chunk` for step 0 (the head of
@@ -542,11 +543,7 @@ class Prepared:
     def fleet_operator(self, newmark: Newmark | None = None, dt: float | None = None) -> FleetOp:
         """The vehicles as a compiled-loop bundle (effective matrix and its inverse)."""
         a = self.model.analysis
-        nm = newmark or a.newmark_vehicle
-        dt = dt or a.dt
-        f = self.fleet
-        Av, Avinv = f.effective(nm.a0(dt), nm.a1(dt))
-        return FleetOp.build(f.M, f.C_vv, Av, Avinv, self.weight, nm.coefficients(dt), f.k_cv, f.c_cv)
+        return fleet_op(self.fleet, newmark or a.newmark_vehicle, dt or a.dt, self.weight)
 
 
 def prepare(model: Model, t: np.ndarray | None = None) -> Prepared:

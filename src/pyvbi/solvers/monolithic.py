@@ -29,11 +29,6 @@ def allocate_outputs(p: Prepared, store_full: bool) -> Outputs:
                    z((nt, no)), z((nf, n)), z((nf, n)), z((nf, n)))
 
 
-def store_initial(p: Prepared, out: Outputs, st: State, R0) -> None:
-    """Write the state at t = 0 into row 0 of the outputs (by the loops' own store)."""
-    store_row(0, st, np.ascontiguousarray(R0, dtype=float), out)
-
-
 def initial_state(p: Prepared) -> State:
     """Bridge at rest at q_init and vehicles in static equilibrium on the ground, t = 0."""
     q = p.q_init.copy()
@@ -56,7 +51,7 @@ def start(p: Prepared):
     bridge = p.bridge_operator().bundle(p.load)
     st = initial_state(p)
     out = allocate_outputs(p, p.model.analysis.store_full_state)
-    store_initial(p, out, st, contact_state(p, 0, st.q, st.v, st.a, st.qv, st.vv)[2])
+    store_row(0, st, contact_state(p, 0, st.q, st.v, st.a, st.qv, st.vv)[2], out)  # row 0, as the loops store theirs
     return bridge, p.fleet_operator(), st, out
 
 

@@ -197,7 +197,7 @@ class Vehicle:
 
     @functools.cached_property
     def _fleet_blocks(self) -> dict:
-        """The arrays (read-only) and labels of a one-vehicle :class:`Fleet` of this vehicle, built once."""
+        """The arrays of a one-vehicle :class:`Fleet` of this vehicle (read-only, built once)."""
         out = {"M": self.M, "K_vv": self.k_vv, "C_vv": self.c_vv, "k_cv": self.k_cv, "c_cv": self.c_cv,
                "k_cc": self.k_cc, "c_cc": self.c_cc, "contact_mass": self.contact_mass,
                "contact_force0": self.contact_force0, "gravity_dofs": self.gravity_dofs,
@@ -207,8 +207,12 @@ class Vehicle:
             arr = np.array(arr, dtype=np.int64 if name.endswith("_vehicle") else float)  # contiguous copies
             arr.flags.writeable = False
             out[name] = arr
-        out["labels"] = _labels((self,))
         return out
+
+    @functools.cached_property
+    def _fleet_labels(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """The wheel and DOF labels of a one-vehicle :class:`Fleet` of this vehicle, built once."""
+        return _labels((self,))
 
     def effective(self, a0: float, a1: float) -> tuple[np.ndarray, np.ndarray]:
         """Newmark effective matrix A_v = a0 M + a1 c_v,v + k_v,v (N/m) and its inverse, read-only.
@@ -387,11 +391,8 @@ def wheel_velocities(crossings: Sequence[Crossing], t: np.ndarray) -> tuple[np.n
     vel, acc = [], []
     for cr in crossings:
         shape = t.shape + (cr.vehicle.n_w,)
-        if cr.acceleration == 0.0:  # constant speed: speed + 0 t is the speed itself
-            v = np.full(shape, float(cr.direction * cr.speed))
-        else:
-            v = np.empty(shape)
-            v[...] = (cr.direction * cr.speed_at(t))[..., None]
+        v = np.empty(shape)
+        v[...] = (cr.direction * cr.speed_at(t))[..., None]
         vel.append(v)
         acc.append(np.full(shape, float(cr.direction * cr.acceleration)))
     if len(vel) == 1:
@@ -459,7 +460,7 @@ class Fleet:
         vs = [c.vehicle for c in crossings]
         own = [v._fleet_blocks for v in vs]  # each vehicle's blocks, read-only, built once
         if len(vs) == 1:  # one vehicle: its own blocks, the common case
-            stacked = {k: a for k, a in own[0].items() if k != "labels"}
+            stacked = dict(own[0])
         else:
             n_w = [v.n_w for v in vs]
             n_v = [v.n_v for v in vs]
@@ -476,7 +477,7 @@ class Fleet:
                       np.full(v.n_w, c.acceleration * c.direction)) for c, v in zip(crossings, vs, strict=True)]
         velocity, lateral, acceleration = (per_wheel[0] if len(vs) == 1 else
                                            (np.concatenate(a) for a in zip(*per_wheel, strict=True)))
-        labels = own[0]["labels"] if len(vs) == 1 else _labels(vs)
+        labels = vs[0]._fleet_labels if len(vs) == 1 else _labels(vs)
         return cls(
             crossings=crossings,
             velocity=velocity,

@@ -15,6 +15,17 @@ from ..integrate import Newmark
 from .model import Fleet
 
 
+def fleet_op(fleet: Fleet, newmark: Newmark, dt: float, W: np.ndarray) -> FleetOp:
+    """The vehicles as a compiled-loop bundle (:class:`pyvbi._kernels.FleetOp`).
+
+    M (kg), C (N s/m), the effective matrix a0 M + a1 C + K (N/m) and its inverse
+    (:meth:`Fleet.effective`), the weight W (N), the Newmark coefficients at dt (s) and the
+    coupling blocks k_cv (N/m), c_cv (N s/m).
+    """
+    Av, Avinv = fleet.effective(newmark.a0(dt), newmark.a1(dt))
+    return FleetOp.build(fleet.M, fleet.C_vv, Av, Avinv, W, newmark.coefficients(dt), fleet.k_cv, fleet.c_cv)
+
+
 class NewmarkVehicleSolver:
     """Newmark integration of the (stacked) vehicles' internal DOFs.
 
@@ -35,9 +46,7 @@ class NewmarkVehicleSolver:
         self.fleet, self.newmark, self.dt, self.gravity = fleet, newmark, dt, gravity
         self.W = fleet.weight_vector(gravity)
         self.q_init = np.asarray(q_init, float)
-        A, Ainv = fleet.effective(newmark.a0(dt), newmark.a1(dt))
-        self.op = FleetOp.build(fleet.M, fleet.C_vv, A, Ainv, self.W, newmark.coefficients(dt), fleet.k_cv,
-                                fleet.c_cv)
+        self.op = fleet_op(fleet, newmark, dt, self.W)
         self._out = None
 
     def _outputs(self, nt: int) -> Outputs:
