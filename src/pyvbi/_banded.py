@@ -187,30 +187,40 @@ def _substitute4(Lt, x0, x1, x2, x3, j0):  # pragma: no cover
 
 
 @nb.njit(cache=True, nogil=True)
-def _sweeps(Lt, out, j0):  # pragma: no cover
-    """Solve L L^T x = b in place in ``out`` by :func:`_substitute` (``out[:j0]`` zero)."""
-    if Lt.shape[1] == 1:  # diagonal (modal bridges): no chain to shorten, the two divisions are cheaper
-        for j in range(j0, Lt.shape[0]):
-            out[j] = out[j] / Lt[j, 0] / Lt[j, 0]
-        return
-    _substitute(Lt, out, j0)
+def _diagonal(Lt, out, j0):  # pragma: no cover
+    """:func:`solve_in_place` of a diagonal factor (modal bridges): two divisions per row, no chain to shorten."""
+    for j in range(j0, Lt.shape[0]):
+        out[j] = out[j] / Lt[j, 0] / Lt[j, 0]
 
 
 @nb.njit(cache=True, nogil=True)
-def cho_solve(Lt: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
-    """Solve (L L^T) x = b into ``out`` (b and out may be the same array).
+def solve_in_place(Lt, x, j0):  # pragma: no cover
+    """Solve L L^T y = x in place in ``x`` (``x[:j0]`` zero): the one choice of method.
 
-    ``Lt`` is the factor of :func:`cholesky` (C-contiguous); ``out`` must be contiguous.
-    LAPACK's dpbtrs for half bandwidths of at least :data:`NARROW_BAND`, the compiled sweeps
-    below (benchmarks/README.md, "bench_3d.py").
+    A diagonal factor (modal bridges) by :func:`_diagonal`, a narrow band by the sweeps of
+    :func:`_substitute` (which start at j0), wider bands by LAPACK's dpbtrs
+    (:func:`_dpbtrs_solve`, the whole vector). Calls only, no loop of its own: the step loops
+    call it directly (see "Compiled code" in docs/architecture.md).
     """
+    if Lt.shape[1] == 1:
+        _diagonal(Lt, x, j0)
+    elif Lt.shape[1] - 1 < NARROW_BAND:
+        _substitute(Lt, x, j0)
+    else:
+        _dpbtrs_solve(Lt, x)
+
+
+@nb.njit(cache=True, nogil=True)
+def copy_into(x, out):  # pragma: no cover
+    """out[:] = x, element by element (a leaf for the compiled loops)."""
+    for i in range(out.shape[0]):
+        out[i] = x[i]
+
+
+@nb.njit(cache=True, nogil=True)
+def _dpbtrs_solve(Lt, out):  # pragma: no cover
+    """LAPACK's dpbtrs on ``out`` in place (one right-hand side)."""
     n = Lt.shape[0]
-    if out is not b:
-        for j in range(n):
-            out[j] = b[j]
-    if Lt.shape[1] - 1 < NARROW_BAND:
-        _sweeps(Lt, out, 0)
-        return
     uplo = np.empty(1, np.uint8)
     uplo[0] = 76                    # 'L': Lt in C order is LAPACK's lower band AB(1 + i - j, j)
     ints = np.empty(5, np.int32)
@@ -225,19 +235,29 @@ def cho_solve(Lt: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:  # pragma
 
 
 @nb.njit(cache=True, nogil=True)
+def cho_solve(Lt: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    """Solve (L L^T) x = b into ``out`` (b and out may be the same array).
+
+    ``Lt`` is the factor of :func:`cholesky` (C-contiguous); ``out`` must be contiguous.
+    LAPACK's dpbtrs for half bandwidths of at least :data:`NARROW_BAND`, the compiled sweeps
+    below (benchmarks/README.md, "bench_3d.py"): :func:`solve_in_place`.
+    """
+    if out is not b:
+        copy_into(b, out)
+    solve_in_place(Lt, out, 0)
+
+
+@nb.njit(cache=True, nogil=True)
 def unit_solve(Lt: np.ndarray, i: int, out: np.ndarray) -> None:  # pragma: no cover
     """Column i of A^-1 into ``out``: (L L^T) x = e_i (narrow bands skip the zeros above i)."""
     out[:] = 0.0
     out[i] = 1.0
-    if Lt.shape[1] - 1 < NARROW_BAND:
-        _sweeps(Lt, out, i)
-    else:
-        cho_solve(Lt, out, out)
+    solve_in_place(Lt, out, i)
 
 
 @nb.njit(cache=True, nogil=True)
 def _sweep_rows(Lt, X, rows, m, starts) -> None:  # pragma: no cover
-    """:func:`_sweeps` on rows ``X[rows[r]]`` (r < m) of a narrow band, ``X[rows[r], :starts[r]]`` zero.
+    """:func:`solve_in_place` on rows ``X[rows[r]]`` (r < m) of a narrow band, ``X[rows[r], :starts[r]]`` zero.
 
     Four rows per sweep (:func:`_substitute4`), the rest one by one: bitwise equal to one
     sweep each. Diagonal factors solve each row alone.
@@ -249,7 +269,7 @@ def _sweep_rows(Lt, X, rows, m, starts) -> None:  # pragma: no cover
             _substitute4(Lt, X[rows[r]], X[rows[r + 1]], X[rows[r + 2]], X[rows[r + 3]], j0)
             r += 4
     while r < m:
-        _sweeps(Lt, X[rows[r]], starts[r])
+        solve_in_place(Lt, X[rows[r]], starts[r])
         r += 1
 
 
@@ -429,3 +449,4 @@ def sym_csr_sub_parts(diag, indptr, indices, data, band, x, out) -> None:  # pra
             s += data[p] * x[j]
             out[j] -= data[p] * xi
         out[i] -= s
+

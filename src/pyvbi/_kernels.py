@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from ._banded import SymCSR, cho_solve, sym_csr_sub_parts, unit_solve_many, unit_solve_rows
+from ._banded import SymCSR, copy_into, solve_in_place, sym_csr_sub_parts, unit_solve_many, unit_solve_rows
 from ._contact import (
     dot_row,
     dot_row_at,
@@ -127,23 +127,6 @@ def _correct(q, v, a, c, vhat, ahat):  # pragma: no cover
     for i in range(q.shape[0]):
         v[i] = c[1] * q[i] + vhat[i]
         a[i] = c[0] * q[i] + ahat[i]
-
-
-@nb.njit(cache=True, nogil=True)
-def _bridge_rhs(b, ahat, vhat, out):  # pragma: no cover
-    """Newmark right-hand side out = F - M ahat - C vhat of the bridge bundle b (N)."""
-    M, C = b.M, b.C
-    _rhs_parts(b.F, M.diag, M.indptr, M.indices, M.data, M.band, C.diag, C.indptr, C.indices, C.data,
-               C.band, ahat, vhat, out)
-
-
-@nb.njit(cache=True, nogil=True)
-def _rhs_parts(F, Md, Mp, Mi, Mx, Mb, Cd, Cp, Ci, Cx, Cb, ahat, vhat, out):  # pragma: no cover
-    """:func:`_bridge_rhs` on the arrays of the bundle (a compiled loop unpacks them once)."""
-    for i in range(out.shape[0]):
-        out[i] = F[i]
-    sym_csr_sub_parts(Md, Mp, Mi, Mx, Mb, ahat, out)
-    sym_csr_sub_parts(Cd, Cp, Ci, Cx, Cb, vhat, out)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -295,6 +278,24 @@ def _same_element(idx, k, kk, w):  # pragma: no cover
 
 
 @nb.njit(cache=True, nogil=True)
+def _held(idx, N0, slot, used, kp, k, w):  # pragma: no cover
+    """Whether the influence columns of all the DOFs under wheel w at step k (row kp) are held.
+
+    If so, they are marked as read at step k. The common case of :func:`_cache_wheel`, a leaf
+    (see "Compiled code" in docs/architecture.md): the step loops call it first.
+    """
+    width = idx.shape[2]
+    for j in range(width):
+        if N0[kp, w, j] != 0.0 and slot[idx[kp, w, j]] < 0:
+            return False
+    for j in range(width):
+        if N0[kp, w, j] != 0.0:
+            s = slot[idx[kp, w, j]]
+            used[s] = max(used[s], k)
+    return True
+
+
+@nb.njit(cache=True, nogil=True)
 def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: no cover
     """Serve wheel w at step k (row kp of the path) from cached influence columns; True on success.
 
@@ -307,18 +308,11 @@ def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: n
     and only if enough rows not read at this step can be replaced. The missing columns of the
     element the wheel enters next are solved with them while rows are free (up to four in one
     sweep, :func:`pyvbi._banded.unit_solve_rows`; each column is bitwise the same as alone).
+    Called when :func:`_held` fails (the step loop calls that leaf first).
     """
-    width = idx.shape[2]
-    if Y.shape[0] < width:
+    if Y.shape[0] < idx.shape[2]:
         return False
-    for j in range(width):
-        if N0[kp, w, j] != 0.0 and slot[idx[kp, w, j]] < 0:
-            return _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w)
-    for j in range(width):  # all held: the common case, kept small so that it is inlined
-        if N0[kp, w, j] != 0.0:
-            s = slot[idx[kp, w, j]]
-            used[s] = max(used[s], k)
-    return True
+    return _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -501,46 +495,43 @@ def _apply_influence(z, R, mode, idx, N0, Y, slot, Z, kp, q, crow, ccoef):  # pr
     """Bridge displacements of a monolithic step, q = z - sum_w R_w A^-1 N_w^T (m).
 
     ``mode[w]``: 0 wheel w not coupled, 1 its influence in ``Z[w]``, 2 in the cached columns
-    ``Y[slot[i]]`` of the DOFs i under it. The cached columns are applied in one pass over
-    q, four at a time, in the order of the wheels and of their DOFs (the same sums, term by
-    term, as one pass per column).
+    ``Y[slot[i]]`` of the DOFs i under it. The cached columns of consecutive mode-2 wheels
+    are applied in one pass over q, four at a time, in the order of the wheels and of their
+    DOFs (the same sums, term by term, as one pass per column); a mode-1 wheel ends such a
+    run. A leaf: no calls (see "Compiled code" in docs/architecture.md).
     """
     n = q.shape[0]
+    nw = mode.shape[0]
     for i in range(n):
         q[i] = z[i]
-    nc = 0
-    for w in range(mode.shape[0]):
-        if mode[w] == 1:
-            _flush_columns(Y, crow, ccoef, nc, q)
-            nc = 0
+    w = 0
+    while w <= nw:
+        nc = 0  # the columns of the mode-2 wheels up to the next mode-1 wheel
+        while w < nw and mode[w] != 1:
+            if mode[w] == 2:
+                for j in range(idx.shape[2]):
+                    if N0[kp, w, j] != 0.0:
+                        crow[nc] = slot[idx[kp, w, j]]
+                        ccoef[nc] = N0[kp, w, j] * R[w]
+                        nc += 1
+            w += 1
+        j = 0
+        while j + 4 <= nc:
+            r0, r1, r2, r3 = crow[j], crow[j + 1], crow[j + 2], crow[j + 3]
+            c0, c1, c2, c3 = ccoef[j], ccoef[j + 1], ccoef[j + 2], ccoef[j + 3]
+            for i in range(n):
+                q[i] = (((q[i] - Y[r0, i] * c0) - Y[r1, i] * c1) - Y[r2, i] * c2) - Y[r3, i] * c3
+            j += 4
+        while j < nc:
+            r0 = crow[j]
+            c0 = ccoef[j]
+            for i in range(n):
+                q[i] -= Y[r0, i] * c0
+            j += 1
+        if w < nw:  # a mode-1 wheel: its own column
             for i in range(n):
                 q[i] -= Z[w, i] * R[w]
-        elif mode[w] == 2:
-            for j in range(idx.shape[2]):
-                if N0[kp, w, j] != 0.0:
-                    crow[nc] = slot[idx[kp, w, j]]
-                    ccoef[nc] = N0[kp, w, j] * R[w]
-                    nc += 1
-    _flush_columns(Y, crow, ccoef, nc, q)
-
-
-@nb.njit(cache=True, nogil=True)
-def _flush_columns(Y, crow, ccoef, nc, q):  # pragma: no cover
-    """Subtract sum_j ccoef[j] Y[crow[j]] (j < nc) from q, in order, four columns per pass."""
-    n = q.shape[0]
-    j = 0
-    while j + 4 <= nc:
-        y0, y1, y2, y3 = Y[crow[j]], Y[crow[j + 1]], Y[crow[j + 2]], Y[crow[j + 3]]
-        c0, c1, c2, c3 = ccoef[j], ccoef[j + 1], ccoef[j + 2], ccoef[j + 3]
-        for i in range(n):
-            q[i] = (((q[i] - y0[i] * c0) - y1[i] * c1) - y2[i] * c2) - y3[i] * c3
-        j += 4
-    while j < nc:
-        yj = Y[crow[j]]
-        c = ccoef[j]
-        for i in range(n):
-            q[i] -= yj[i] * c
-        j += 1
+        w += 1
 
 
 @nb.njit(cache=True, nogil=True)
@@ -563,7 +554,6 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
     a1v = fleet.coef[1]
     vhat = np.empty(n)
     ahat = np.empty(n)
-    rhs = np.empty(n)
     z = np.empty(n)
     Z = np.zeros((nw, n))
     vhv = np.empty(nv)
@@ -598,7 +588,9 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
         kp = k - kb
         _predict(q, v, a, bcoef, vhat, ahat)
         _predict(qv, vv, av, fcoef, vhv, ahv)
-        _rhs_parts(F, Md, Mp, Mi, Mx, Mn, Cd, Cp, Ci, Cx, Cn, ahat, vhat, rhs)
+        copy_into(F, z)  # z = F - M ahat - C vhat, by leaves (docs/architecture.md, "Compiled code")
+        sym_csr_sub_parts(Md, Mp, Mi, Mx, Mn, ahat, z)
+        sym_csr_sub_parts(Cd, Cp, Ci, Cx, Cn, vhat, z)
         _dense_rhs(fW, fM, fC, ahv, vhv, bv)
         # known parts of the contact forces and of the ground motion (q = 0 in them)
         for w in range(nw):
@@ -609,15 +601,16 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
             uk[w], udk[w] = ground_motion(path, kp, w, 0.0, 0.0, nvh)
             if on[w] and not path.coupled[w]:
                 for j in range(idx.shape[2]):
-                    rhs[idx[kp, w, j]] -= N0[kp, w, j] * Rk[w]
-        cho_solve(bridge.L, rhs, z)
+                    z[idx[kp, w, j]] -= N0[kp, w, j] * Rk[w]
+        solve_in_place(L, z, 0)
         if cache.X.shape[0] > 0:
             _prefetch(bridge.L, path, cache, kp, k)
         # influence of each coupled wheel: 0 none, 1 its own solve into Z[w], 2 cached columns
         for w in range(nw):
             mode[w] = 0
             if on[w] and coupled[w]:
-                if _cache_wheel(L, idx, N0, Y, slot, cdof, used, filled, kp, k, w):
+                if (_held(idx, N0, slot, used, kp, k, w)
+                        or _cache_wheel(L, idx, N0, Y, slot, cdof, used, filled, kp, k, w)):
                     mode[w] = 2
                 else:
                     mode[w] = 1
@@ -625,7 +618,7 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
                     col[:] = 0.0
                     for j in range(idx.shape[2]):
                         col[idx[kp, w, j]] += N0[kp, w, j]
-                    cho_solve(bridge.L, col, col)
+                    solve_in_place(L, col, 0)
         for w in range(nw):
             S[0, w] = dot_row_at(idx, N0, kp, w, z)
             S[1, w] = dot_row_at(idx, N1, kp, w, z)
@@ -702,13 +695,17 @@ def forced_loop(bridge, pidx, pval, sidx, st, sq, sv, sa, out, k0, k1):  # pragm
     n = q.shape[0]
     vhat = np.empty(n)
     ahat = np.empty(n)
-    rhs = np.empty(n)
+    L, F, Mb, Cb = bridge.L, bridge.F, bridge.M, bridge.C
+    Md, Mp, Mi, Mx, Mn = Mb.diag, Mb.indptr, Mb.indices, Mb.data, Mb.band
+    Cd, Cp, Ci, Cx, Cn = Cb.diag, Cb.indptr, Cb.indices, Cb.data, Cb.band
     for k in range(k0, k1):
         _predict(q, v, a, bridge.coef, vhat, ahat)
-        _bridge_rhs(bridge, ahat, vhat, rhs)
+        copy_into(F, q)  # q = F - M ahat - C vhat (q is free once predicted), then solved in place
+        sym_csr_sub_parts(Md, Mp, Mi, Mx, Mn, ahat, q)
+        sym_csr_sub_parts(Cd, Cp, Ci, Cx, Cn, vhat, q)
         for j in range(pidx.shape[1]):
-            rhs[pidx[k, j]] += pval[k, j]
-        cho_solve(bridge.L, rhs, q)
+            q[pidx[k, j]] += pval[k, j]
+        solve_in_place(L, q, 0)
         _correct(q, v, a, bridge.coef, vhat, ahat)
         for j in range(sidx.shape[1]):
             sq[k, j] = q[sidx[k, j]]
@@ -759,7 +756,6 @@ def sts_loop(bridge, path, law, fleet, st, out, ctl, it_out, err_out, trace, k0,
     vhat = np.empty(n)
     ahat = np.empty(n)
     rhs0 = np.empty(n)
-    rhs = np.empty(n)
     vhv = np.empty(nv)
     ahv = np.empty(nv)
     bv0 = np.empty(nv)
@@ -774,11 +770,16 @@ def sts_loop(bridge, path, law, fleet, st, out, ctl, it_out, err_out, trace, k0,
     bad_err = 0.0
     for w in range(nw):
         R[w] = out.R[k0 - 1, w]
+    L, Fb, Mb, Cb = bridge.L, bridge.F, bridge.M, bridge.C
+    Md, Mp, Mi, Mx, Mn = Mb.diag, Mb.indptr, Mb.indices, Mb.data, Mb.band
+    Cd, Cp, Ci, Cx, Cn = Cb.diag, Cb.indptr, Cb.indices, Cb.data, Cb.band
     for k in range(k0, k1):
         kp = k - kb
         _predict(q, v, a, bridge.coef, vhat, ahat)
         _predict(qv, vv, av, fleet.coef, vhv, ahv)
-        _bridge_rhs(bridge, ahat, vhat, rhs0)
+        copy_into(Fb, rhs0)  # rhs0 = F - M ahat - C vhat, by leaves (docs/architecture.md, "Compiled code")
+        sym_csr_sub_parts(Md, Mp, Mi, Mx, Mn, ahat, rhs0)
+        sym_csr_sub_parts(Cd, Cp, Ci, Cx, Cn, vhat, rhs0)
         _dense_rhs(fleet.W, fleet.M, fleet.C, ahv, vhv, bv0)
         err = 0.0
         prev = np.inf
@@ -787,12 +788,11 @@ def sts_loop(bridge, path, law, fleet, st, out, ctl, it_out, err_out, trace, k0,
         while True:
             it += 1
             # (8) / (6d): bridge under the current wheel forces at the new positions
-            for i in range(n):
-                rhs[i] = rhs0[i]
+            copy_into(rhs0, q)
             for w in range(nw):
                 for j in range(idx.shape[2]):
-                    rhs[idx[kp, w, j]] -= N0[kp, w, j] * R[w]
-            cho_solve(bridge.L, rhs, q)
+                    q[idx[kp, w, j]] -= N0[kp, w, j] * R[w]
+            solve_in_place(L, q, 0)
             # (6a): ground motion under the wheels
             for w in range(nw):
                 iw = idx[kp, w]
