@@ -15,7 +15,6 @@ import numpy as np
 
 from ._banded import SymCSR, copy_into, solve_in_place, sym_csr_sub_parts, unit_solve_many, unit_solve_rows
 from ._contact import (
-    dot_row,
     dot_row_at,
     ground_motion,
     ground_newmark,
@@ -195,15 +194,6 @@ def _dots_in(idx, N0, N1, N2, k, w, X, r):  # pragma: no cover
 
 
 @nb.njit(cache=True, nogil=True)
-def _store_outputs(n, q, v, a, out):  # pragma: no cover
-    _store_rows(n, q, v, a, out.oidx, out.oval, out.w, out.v, out.a)
-    if out.full_q.shape[0] > 0:
-        out.full_q[n] = q
-        out.full_v[n] = v
-        out.full_a[n] = a
-
-
-@nb.njit(cache=True, nogil=True)
 def _store_rows(n, q, v, a, oidx, oval, ow, ov, oa):  # pragma: no cover
     """Row n of the output-point histories ow, ov, oa: the output rows (oidx, oval) on q, v, a."""
     for p in range(oidx.shape[0]):
@@ -222,18 +212,15 @@ def _store_rows(n, q, v, a, oidx, oval, ow, ov, oa):  # pragma: no cover
 
 
 @nb.njit(cache=True, nogil=True)
-def _store_vehicle(k, st, out):  # pragma: no cover
-    _store_state(k, st.qv, st.vv, st.av, out.qv, out.vv, out.av)
-
-
-@nb.njit(cache=True, nogil=True)
 def store_row(k, st, R, out):  # pragma: no cover
     """Row k of every history in ``out`` from the state ``st`` and the contact forces R (N).
 
     Stored as the loops store their steps (for the row of t = 0 of a per-step solver).
     """
-    _store_outputs(k, st.q, st.v, st.a, out)
-    _store_vehicle(k, st, out)
+    _store_rows(k, st.q, st.v, st.a, out.oidx, out.oval, out.w, out.v, out.a)
+    if out.full_q.shape[0] > 0:
+        _store_state(k, st.q, st.v, st.a, out.full_q, out.full_v, out.full_a)
+    _store_state(k, st.qv, st.vv, st.av, out.qv, out.vv, out.av)
     for w in range(R.shape[0]):
         out.R[k, w] = R[w]
 
@@ -573,8 +560,8 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
     Asys = np.empty((m, m))
     bsys = np.empty(m)
     # the arrays of the bundles read every step, taken out of their tuples once
-    oidx, oval, oR, oq, ovv, oav, ow, ov, oa = out[:9]
-    full = out.full_q.shape[0] > 0
+    oidx, oval, oR, oq, ovv, oav, ow, ov, oa, fq, fv, fa = out
+    full = fq.shape[0] > 0
     Y, slot, cdof, used, filled = cache.Y, cache.slot, cache.dof, cache.used, cache.filled
     L = bridge.L
     coupled = path.coupled
@@ -678,9 +665,7 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
         _store_state(k, qv, vv, av, oq, ovv, oav)
         _store_rows(k, q, v, a, oidx, oval, ow, ov, oa)
         if full:
-            out.full_q[k] = q
-            out.full_v[k] = v
-            out.full_a[k] = a
+            _store_state(k, q, v, a, fq, fv, fa)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -698,6 +683,8 @@ def forced_loop(bridge, pidx, pval, sidx, st, sq, sv, sa, out, k0, k1):  # pragm
     L, F, Mb, Cb = bridge.L, bridge.F, bridge.M, bridge.C
     Md, Mp, Mi, Mx, Mn = Mb.diag, Mb.indptr, Mb.indices, Mb.data, Mb.band
     Cd, Cp, Ci, Cx, Cn = Cb.diag, Cb.indptr, Cb.indices, Cb.data, Cb.band
+    oidx, oval, ow, ov, oa, fq, fv, fa = out.oidx, out.oval, out.w, out.v, out.a, out.full_q, out.full_v, out.full_a
+    full = fq.shape[0] > 0
     for k in range(k0, k1):
         _predict(q, v, a, bridge.coef, vhat, ahat)
         copy_into(F, q)  # q = F - M ahat - C vhat (q is free once predicted), then solved in place
@@ -711,7 +698,9 @@ def forced_loop(bridge, pidx, pval, sidx, st, sq, sv, sa, out, k0, k1):  # pragm
             sq[k, j] = q[sidx[k, j]]
             sv[k, j] = v[sidx[k, j]]
             sa[k, j] = a[sidx[k, j]]
-        _store_outputs(k, q, v, a, out)
+        _store_rows(k, q, v, a, oidx, oval, ow, ov, oa)
+        if full:
+            _store_state(k, q, v, a, fq, fv, fa)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -726,13 +715,14 @@ def vehicle_loop(fleet, u, ud, st, out, k0, k1):  # pragma: no cover
     ahv = np.empty(nv)
     F = np.empty(nv)
     bv = np.empty(nv)
+    oq, ovv, oav = out.qv, out.vv, out.av
     for k in range(k0, k1):
         _predict(qv, vv, av, fleet.coef, vhv, ahv)
         _dense_rhs(fleet.W, fleet.M, fleet.C, ahv, vhv, bv)
         vehicle_forcing(fleet.kcv, fleet.ccv, bv, u[k], ud[k], F)
         _matvec(fleet.Avinv, F, qv)
         _correct(qv, vv, av, fleet.coef, vhv, ahv)
-        _store_vehicle(k, st, out)
+        _store_state(k, qv, vv, av, oq, ovv, oav)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -773,6 +763,8 @@ def sts_loop(bridge, path, law, fleet, st, out, ctl, it_out, err_out, trace, k0,
     L, Fb, Mb, Cb = bridge.L, bridge.F, bridge.M, bridge.C
     Md, Mp, Mi, Mx, Mn = Mb.diag, Mb.indptr, Mb.indices, Mb.data, Mb.band
     Cd, Cp, Ci, Cx, Cn = Cb.diag, Cb.indptr, Cb.indices, Cb.data, Cb.band
+    oidx, oval, oR, oq, ovv, oav, ow, ov, oa, fq, fv, fa = out
+    full = fq.shape[0] > 0
     for k in range(k0, k1):
         kp = k - kb
         _predict(q, v, a, bridge.coef, vhat, ahat)
@@ -795,15 +787,14 @@ def sts_loop(bridge, path, law, fleet, st, out, ctl, it_out, err_out, trace, k0,
             solve_in_place(L, q, 0)
             # (6a): ground motion under the wheels
             for w in range(nw):
-                iw = idx[kp, w]
-                p = dot_row(iw, N0[kp, w], q)
-                p1 = dot_row(iw, N1[kp, w], q)
+                p = dot_row_at(idx, N0, kp, w, q)
+                p1 = dot_row_at(idx, N1, kp, w, q)
                 P[w, 0] = p
                 P[w, 1] = p1
-                P[w, 2] = dot_row(iw, N2[kp, w], q)
-                P[w, 3] = a1 * p + dot_row(iw, N0[kp, w], vhat)
-                P[w, 4] = a1 * p1 + dot_row(iw, N1[kp, w], vhat)
-                P[w, 5] = a0 * p + dot_row(iw, N0[kp, w], ahat)
+                P[w, 2] = dot_row_at(idx, N2, kp, w, q)
+                P[w, 3] = a1 * p + dot_row_at(idx, N0, kp, w, vhat)
+                P[w, 4] = a1 * p1 + dot_row_at(idx, N1, kp, w, vhat)
+                P[w, 5] = a0 * p + dot_row_at(idx, N0, kp, w, ahat)
                 u[w], ud[w] = ground_motion(path, kp, w, P[w, 0], P[w, 1], P[w, 3])
             vehicle_forcing(fleet.kcv, fleet.ccv, bv0, u, ud, F)          # (6a)
             _matvec(fleet.Avinv, F, qv)                                    # (6b)
@@ -844,9 +835,11 @@ def sts_loop(bridge, path, law, fleet, st, out, ctl, it_out, err_out, trace, k0,
         it_out[k] = it
         err_out[k] = err
         for w in range(nw):
-            out.R[k, w] = R[w]
-        _store_vehicle(k, st, out)
-        _store_outputs(k, q, v, a, out)
+            oR[k, w] = R[w]
+        _store_state(k, qv, vv, av, oq, ovv, oav)
+        _store_rows(k, q, v, a, oidx, oval, ow, ov, oa)
+        if full:
+            _store_state(k, q, v, a, fq, fv, fa)
     if bad_step >= 0:
         return 1, bad_step, ctl.max_it, bad_err
     return 0, k1 - 1, 0, 0.0
