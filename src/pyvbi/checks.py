@@ -9,6 +9,7 @@ Each check that finds trouble records a one-line warning that says what to chang
 
 from __future__ import annotations
 
+import itertools
 from typing import TYPE_CHECKING
 
 import numba as nb
@@ -212,7 +213,7 @@ def check_wheel_paths(p: Prepared, warnings: list[str]) -> None:
     lateral = p.fleet.lateral if p.fleet.lateral.size else np.zeros(nw)
     deck = getattr(p.model.bridge, "base", p.model.bridge)
     tan_skew = float(getattr(deck, "tan_skew", 0.0))
-    supports = np.concatenate([[0.0], np.cumsum(p.model.bridge.span_lengths())])
+    supports = np.array([0.0, *itertools.accumulate(p.model.bridge.span_lengths().tolist())])  # support lines, m
     ever_inside = np.zeros(nw, bool)
     ever_touching = np.zeros(nw, bool)
     first_off = np.full(nw, -1)

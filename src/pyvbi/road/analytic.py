@@ -25,8 +25,8 @@ class Smooth(Profile):
     """
 
     def evaluate(self, x: ArrayLike) -> Triple:
-        zero = np.zeros_like(as_positions(x))
-        return zero, zero.copy(), zero.copy()
+        shape = as_positions(x).shape
+        return np.zeros(shape), np.zeros(shape), np.zeros(shape)
 
     def scaled(self, factor: float) -> Profile:
         _checks.real("road.scale", factor)
