@@ -484,13 +484,13 @@ def _apply_influence(z, R, mode, idx, N0, Y, slot, Z, kp, q, crow, ccoef):  # pr
     ``mode[w]``: 0 wheel w not coupled, 1 its influence in ``Z[w]``, 2 in the cached columns
     ``Y[slot[i]]`` of the DOFs i under it. The cached columns of consecutive mode-2 wheels
     are applied in one pass over q, four at a time, in the order of the wheels and of their
-    DOFs (the same sums, term by term, as one pass per column); a mode-1 wheel ends such a
-    run. A leaf: no calls (see "Compiled code" in docs/architecture.md).
+    DOFs (the same sums, term by term, as q = z followed by one pass per column); the first
+    pass of four reads z itself (no copy of z into q first); a mode-1 wheel ends such a run.
+    A leaf: no calls (see "Compiled code" in docs/architecture.md).
     """
     n = q.shape[0]
     nw = mode.shape[0]
-    for i in range(n):
-        q[i] = z[i]
+    fresh = True  # q not yet set from z
     w = 0
     while w <= nw:
         nc = 0  # the columns of the mode-2 wheels up to the next mode-1 wheel
@@ -506,9 +506,18 @@ def _apply_influence(z, R, mode, idx, N0, Y, slot, Z, kp, q, crow, ccoef):  # pr
         while j + 4 <= nc:
             r0, r1, r2, r3 = crow[j], crow[j + 1], crow[j + 2], crow[j + 3]
             c0, c1, c2, c3 = ccoef[j], ccoef[j + 1], ccoef[j + 2], ccoef[j + 3]
-            for i in range(n):
-                q[i] = (((q[i] - Y[r0, i] * c0) - Y[r1, i] * c1) - Y[r2, i] * c2) - Y[r3, i] * c3
+            if fresh:
+                for i in range(n):
+                    q[i] = (((z[i] - Y[r0, i] * c0) - Y[r1, i] * c1) - Y[r2, i] * c2) - Y[r3, i] * c3
+                fresh = False
+            else:
+                for i in range(n):
+                    q[i] = (((q[i] - Y[r0, i] * c0) - Y[r1, i] * c1) - Y[r2, i] * c2) - Y[r3, i] * c3
             j += 4
+        if fresh:
+            for i in range(n):
+                q[i] = z[i]
+            fresh = False
         while j < nc:
             r0 = crow[j]
             c0 = ccoef[j]
