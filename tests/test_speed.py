@@ -280,6 +280,43 @@ def test_cached_columns_on_a_beam_give_the_per_wheel_solve():
     assert np.abs(direct.R).max() > 1e4
 
 
+def run_with_cache(p, cache):
+    bridge, fleet, st, out = start(p)
+    monolithic_loop(bridge, p.arrays, p.law, fleet, st, out, 1, p.t.size, cache)
+    return out, cache
+
+
+def test_columns_read_no_more_give_their_rows_to_new_ones():
+    """From LAST_READS_DOFS DOFs on, a row whose column no coupled wheel reads again is reused
+    before a row never written (fresh memory costs page faults). A sprung mass on a 600-element
+    beam: the columns are solved as the wheel moves on, but only a few rows are ever written,
+    and the run is bitwise the run that takes a new row for every column. A two-axle truck: the
+    rear axle reads the columns the front axle left, so those rows are kept for it (the rows
+    written are at least the columns between the axles) and the run is again bitwise the same."""
+    from pyvbi.solvers.monolithic import LAST_READS_DOFS
+    from pyvbi.vehicle import sprung_mass, two_axle_truck
+    beam = Beam2D(spans=(30.0,), EI=6e10, mass_per_length=2e4, elements_per_span=600)
+    for vehicle, written_at_most in ((sprung_mass(4e4, 1.8e7), 12), (two_axle_truck(), None)):
+        model = pyvbi.Model(beam, (Crossing(vehicle, 30.0, start=0.0),),
+                            analysis=pyvbi.Analysis(dt=2e-4, duration=0.4))
+        p = prepare(model)
+        n = p.q_init.size
+        assert n >= LAST_READS_DOFS
+        cache = influence_cache(p, Monolithic.influence_bytes)
+        assert cache.last.shape == (n,) and cache.last.max() > 0
+        reuse, c1 = run_with_cache(p, cache)
+        fresh, c2 = run_with_cache(p, influence_cache(p, Monolithic.influence_bytes)._replace(
+            last=np.zeros(0, np.int64)))
+        for name in ("R", "w", "v", "a", "qv", "vv", "av"):
+            np.testing.assert_array_equal(getattr(reuse, name), getattr(fresh, name), err_msg=name)
+        solved = int(c2.filled[0])  # without the reuse, every column solved took a new row
+        assert solved > 100  # the wheels crossed some 50 elements or more
+        if written_at_most is not None:
+            assert int(c1.filled[0]) <= written_at_most < solved
+        else:  # the rows between the axles stay for the rear axle: fewer rows than columns, not a few
+            assert 12 < int(c1.filled[0]) < solved
+
+
 def test_a_full_cache_never_replaces_a_column_read_at_this_step():
     """A wheel entering an element with its missing DOFs first (travel towards -x) and a full
     cache: the rows of the DOFs it still holds and of another wheel's DOF read at this step
@@ -298,7 +335,7 @@ def test_a_full_cache_never_replaces_a_column_read_at_this_step():
         unit_solve(L, int(i), Y[r])
         slot[i] = r
     dof, used, filled = held.copy(), np.array([3, k, 2, 6], dtype=np.int64), np.array([4], dtype=np.int64)
-    served = _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, 0, k, 0)
+    served = _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, np.zeros(0, np.int64), 0, k, 0)
     for i in range(n):  # every held column is the column of its DOF
         if slot[i] >= 0:
             assert dof[slot[i]] == i

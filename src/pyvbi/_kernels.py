@@ -245,6 +245,9 @@ class InfluenceCache(NamedTuple):
     for the next steps are solved in blocks of up to ``X.shape[0]`` with one multi-right-hand
     side solve; 0 rows: no prefetch, each missing column is one solve (:func:`_cache_wheel`).
     ``want[0, r]``, ``want[1, r]``: DOF and first step needing it of the block being gathered.
+    ``last[i]`` (bridges of many DOFs; empty otherwise) is the last step at which a coupled
+    wheel reads DOF i's column (-1: never): a row whose DOF is read no more is taken before a
+    row never written, whose memory the system must first supply (:func:`_take_row`).
     """
 
     Y: np.ndarray
@@ -254,6 +257,22 @@ class InfluenceCache(NamedTuple):
     filled: np.ndarray
     X: np.ndarray
     want: np.ndarray
+    last: np.ndarray
+
+
+@nb.njit(cache=True, nogil=True)
+def last_reads(idx, N0, coupled, k0, last):  # pragma: no cover
+    """last[i] = the last step (k0 + row) at which a coupled wheel has DOF i under it (N0 != 0).
+
+    Over one range of steps of a path (rows idx, N0 of shape (steps, n_w, width)), called on
+    the ranges in order: later steps overwrite earlier ones.
+    """
+    for kk in range(idx.shape[0]):
+        for w in range(idx.shape[1]):
+            if coupled[w]:
+                for j in range(idx.shape[2]):
+                    if N0[kk, w, j] != 0.0:
+                        last[idx[kk, w, j]] = k0 + kk
 
 
 @nb.njit(cache=True, nogil=True)
@@ -283,7 +302,7 @@ def _held(idx, N0, slot, used, kp, k, w):  # pragma: no cover
 
 
 @nb.njit(cache=True, nogil=True)
-def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: no cover
+def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, last, kp, k, w):  # pragma: no cover
     """Serve wheel w at step k (row kp of the path) from cached influence columns; True on success.
 
     ``idx``, ``N0``: the path's contact rows; ``Y`` ... ``filled``: the arrays of the
@@ -299,11 +318,11 @@ def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: n
     """
     if Y.shape[0] < idx.shape[2]:
         return False
-    return _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w)
+    return _cache_missing(L, idx, N0, Y, slot, dof, used, filled, last, kp, k, w)
 
 
 @nb.njit(cache=True, nogil=True)
-def _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma: no cover
+def _cache_missing(L, idx, N0, Y, slot, dof, used, filled, last, kp, k, w):  # pragma: no cover
     """:func:`_cache_wheel` when a column under wheel w is missing at step k (row kp)."""
     width = idx.shape[2]
     nt = idx.shape[0]
@@ -334,7 +353,7 @@ def _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma:
         i = idx[kp, w, j]
         if N0[kp, w, j] == 0.0 or slot[i] >= 0:  # held: marked above
             continue
-        s = _take_row(slot, dof, used, filled, i)  # the check above left enough rows
+        s = _take_row(slot, dof, used, filled, i, last, k)  # the check above left enough rows
         used[s] = k
         want[m] = i
         rows[m] = s
@@ -351,7 +370,7 @@ def _cache_missing(L, idx, N0, Y, slot, dof, used, filled, kp, k, w):  # pragma:
                 break
             if N0[kk, w, j] == 0.0 or slot[i] >= 0:
                 continue
-            s = _take_row(slot, dof, used, filled, i)
+            s = _take_row(slot, dof, used, filled, i, last, k)
             used[s] = k + kk - kp
             want[m] = i
             rows[m] = s
@@ -384,9 +403,27 @@ def _free_rows(used, filled, k):  # pragma: no cover
 
 
 @nb.njit(cache=True, nogil=True)
-def _take_row(slot, dof, used, filled, i):  # pragma: no cover
-    """A row of the :class:`InfluenceCache` for DOF i: the next unused one, else the least recently used."""
-    if filled[0] < used.shape[0]:
+def _dead_row(dof, used, filled, last, k):  # pragma: no cover
+    """A written row whose DOF no coupled wheel reads from step k on (``last`` < k), or -1."""
+    for s in range(filled[0]):
+        if used[s] < k and dof[s] >= 0 and last[dof[s]] < k:
+            return s
+    return -1
+
+
+@nb.njit(cache=True, nogil=True)
+def _take_row(slot, dof, used, filled, i, last, k):  # pragma: no cover
+    """A row of the :class:`InfluenceCache` for DOF i at step k.
+
+    A row whose column is read no more (``last``, when known), else the next unused one,
+    else the least recently used. Rows already written come first because a row never
+    written costs page faults on its first write: 9 us per 4000-DOF column, about as much
+    as solving it (benchmarks/README.md, sixth session).
+    """
+    s = _dead_row(dof, used, filled, last, k) if last.shape[0] > 0 else -1
+    if s >= 0:
+        pass
+    elif filled[0] < used.shape[0]:
         s = filled[0]
         filled[0] += 1
     else:
@@ -470,7 +507,7 @@ def _prefetch(L, path, cache, kp, k):  # pragma: no cover
             return False
         unit_solve_many(L, cache.want[0], m, cache.X)
         for r in range(m):
-            s = _take_row(cache.slot, cache.dof, cache.used, cache.filled, cache.want[0, r])
+            s = _take_row(cache.slot, cache.dof, cache.used, cache.filled, cache.want[0, r], cache.last, k)
             cache.Y[s, :] = cache.X[r]
             cache.used[s] = cache.want[1, r]
         if whole:
@@ -571,7 +608,7 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
     # the arrays of the bundles read every step, taken out of their tuples once
     oidx, oval, oR, oq, ovv, oav, ow, ov, oa, fq, fv, fa = out
     full = fq.shape[0] > 0
-    Y, slot, cdof, used, filled = cache.Y, cache.slot, cache.dof, cache.used, cache.filled
+    Y, slot, cdof, used, filled, clast = cache.Y, cache.slot, cache.dof, cache.used, cache.filled, cache.last
     L = bridge.L
     coupled = path.coupled
     F, Mb, Cb = bridge.F, bridge.M, bridge.C
@@ -606,7 +643,7 @@ def monolithic_loop(bridge, path, law, fleet, st, out, k0, k1, cache, kb=0):  # 
             mode[w] = 0
             if on[w] and coupled[w]:
                 if (_held(idx, N0, slot, used, kp, k, w)
-                        or _cache_wheel(L, idx, N0, Y, slot, cdof, used, filled, kp, k, w)):
+                        or _cache_wheel(L, idx, N0, Y, slot, cdof, used, filled, clast, kp, k, w)):
                     mode[w] = 2
                 else:
                     mode[w] = 1

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._banded import NARROW_BAND, bandwidth
-from .._kernels import InfluenceCache, Outputs, State, monolithic_loop, store_row
+from .._kernels import InfluenceCache, Outputs, State, last_reads, monolithic_loop, store_row
 from ..prepared import Prepared, contact_state, initial_accelerations
 from .base import RunOutput, Solver
 
@@ -57,6 +57,12 @@ def start(p: Prepared):
 
 INFLUENCE_BLOCK = 32
 """Influence columns solved together by the prefetch (:func:`influence_cache`)."""
+LAST_READS_DOFS = 1000
+"""Bridges with at least this many DOFs (a column of 8 KB, two pages or more) get the last step
+that reads each column (:func:`pyvbi._kernels.last_reads`), so that a column read no more gives
+its row to a new one before a row never written is taken: writing fresh memory costs page faults,
+9 us per 4000-DOF column (benchmarks/README.md, sixth session). Below it the rows are small and
+the scan of the path is not worth it."""
 PREFETCH_DOFS = 5000
 """Bridges with fewer DOFs keep one solve per missing column (the prefetch measured neutral on
 the 840-DOF plate of examples/paper_3d.toml: benchmarks/README.md, "bench_3d.py")."""
@@ -84,6 +90,10 @@ def influence_cache(p: Prepared, budget: int, block: int = INFLUENCE_BLOCK,
         then one single solve).
     min_dofs : int
         Fewest DOFs for the prefetch (default :data:`PREFETCH_DOFS`).
+
+    From :data:`LAST_READS_DOFS` DOFs on, the cache also holds the last step that reads each
+    column (a scan of the run's contact rows, range by range), so that rows whose columns are
+    read no more are reused first.
     """
     n = p.q_init.size
     rows = int(budget // (8 * max(n, 1))) if p.coupled.any() else 0
@@ -93,9 +103,16 @@ def influence_cache(p: Prepared, budget: int, block: int = INFLUENCE_BLOCK,
         rows = 0  # rows as wide as the band (modal bridges): a solve costs less than the columns' use
     nb = block if block > 0 and bw >= NARROW_BAND and n >= min_dofs and rows >= 4 * block else 0
     cap = min(rows - nb, n)
+    last = np.full(n, -1, np.int64) if cap > 0 and n >= LAST_READS_DOFS else np.zeros(0, np.int64)
+    if last.size:  # the last step reading each column, over the run's path by its ranges
+        coupled = np.ascontiguousarray(p.coupled, dtype=np.bool_)
+        for k0, k1 in p.step_ranges():
+            r = p.wheel_rows(k0, k1)
+            last_reads(np.ascontiguousarray(r.idx), np.ascontiguousarray(r.n0), coupled, k0, last)
+            del r  # not alive while the next range is built (peak memory)
     return InfluenceCache(np.zeros((cap, n)), np.full(n, -1, np.int64), np.full(cap, -1, np.int64),
                           np.full(cap, -1, np.int64), np.zeros(1, np.int64), np.zeros((nb, n)),
-                          np.zeros((2, nb), np.int64))
+                          np.zeros((2, nb), np.int64), last)
 
 
 class Monolithic(Solver):
