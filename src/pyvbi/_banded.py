@@ -449,4 +449,3 @@ def sym_csr_sub_parts(diag, indptr, indices, data, band, x, out) -> None:  # pra
             s += data[p] * x[j]
             out[j] -= data[p] * xi
         out[i] -= s
-

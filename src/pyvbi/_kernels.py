@@ -314,19 +314,14 @@ def _cache_wheel(L, idx, N0, Y, slot, dof, used, filled, last, kp, k, w):  # pra
     and only if enough rows not read at this step can be replaced. The missing columns of the
     element the wheel enters next are solved with them while rows are free (up to four in one
     sweep, :func:`pyvbi._banded.unit_solve_rows`; each column is bitwise the same as alone).
-    Called when :func:`_held` fails (the step loop calls that leaf first).
+    Called when :func:`_held` fails (the step loop calls that leaf first); ``last`` is the
+    cache's last reads (:func:`_take_row`).
     """
-    if Y.shape[0] < idx.shape[2]:
-        return False
-    return _cache_missing(L, idx, N0, Y, slot, dof, used, filled, last, kp, k, w)
-
-
-@nb.njit(cache=True, nogil=True)
-def _cache_missing(L, idx, N0, Y, slot, dof, used, filled, last, kp, k, w):  # pragma: no cover
-    """:func:`_cache_wheel` when a column under wheel w is missing at step k (row kp)."""
     width = idx.shape[2]
     nt = idx.shape[0]
     cap = Y.shape[0]
+    if cap < width:
+        return False
     # the held columns under the wheel are read at this step: marked first, so that neither
     # the count of replaceable rows nor a replacement below takes their rows
     missing = 0
@@ -421,12 +416,10 @@ def _take_row(slot, dof, used, filled, i, last, k):  # pragma: no cover
     as solving it (benchmarks/README.md, sixth session).
     """
     s = _dead_row(dof, used, filled, last, k) if last.shape[0] > 0 else -1
-    if s >= 0:
-        pass
-    elif filled[0] < used.shape[0]:
+    if s < 0 and filled[0] < used.shape[0]:
         s = filled[0]
         filled[0] += 1
-    else:
+    elif s < 0:
         s = _lru(used)
     if dof[s] >= 0:
         slot[dof[s]] = -1
